@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+project(covernet VERSION 0.1.0 LANGUAGES CXX)
+
+# covernet: one library target per module (src/covernet/<module>), one executable
+# (build/covernet), one GoogleTest binary per module (tests/<module>). libtorch is
+# confined to model/ and train/ so that everything else builds and tests without it.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(COVERNET_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(COVERNET_BUILD_BENCH "Build the bench/ programs" ON)
+
+# Results must not depend on whether the compiler contracts a*b+c into an FMA: the
+# greedy cover is specified to equal a float32 numpy reference bit for bit.
+add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off)
+
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(Threads REQUIRED)
+
+# The project root is the include root: #include "covernet/<module>/<file>.hpp".
+set(COVERNET_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/src)
+
+include(cmake/covernet.cmake)
+
+add_subdirectory(src/covernet/core)
+add_subdirectory(src/covernet/io)
+add_subdirectory(src/covernet/geometry)
+add_subdirectory(src/covernet/trajset)
+add_subdirectory(src/covernet/cli)
+
+if(COVERNET_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(COVERNET_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,181 @@
+// trajset_bench: how fast the fixed-set greedy cover is.
+//  1. 5k candidates at epsilon 2, 4, 8: our cover against the numpy reference
+//     (shared/bench/setcover_ref.py) on the same .npy file in the same run; the sets must
+//     be identical, and the ratio of the two algorithm times is printed.
+//  2. 20k and 200k candidates at epsilon 2, 4, 8: time and peak memory, each case in a
+//     child process so that peak RSS belongs to that case alone.
+// Candidates are plausible vehicle futures from the built-in kinematic sampler.
+// A plain program rather than Google Benchmark: the figures that matter are a
+// comparison with an external process and per-case peak memory.
+//
+// Usage: trajset_bench [--quick] [--reference PATH/setcover_ref.py] [--python PYTHON]
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "covernet/trajset/candidate_sampler.hpp"
+#include "covernet/trajset/fixed_cover.hpp"
+#include "covernet/trajset/set_io.hpp"
+
+namespace fs = std::filesystem;
+using namespace covernet::trajset;
+
+namespace {
+
+TrajectorySet candidates(std::size_t n) {
+  CandidateSamplerOptions options;
+  options.count = n;
+  options.seed = 2020;
+  return sample_candidates(options).futures;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+FixedCoverResult cover(const TrajectorySet& set, double eps) {
+  FixedCoverOptions options;
+  options.epsilon_m = eps;
+  options.show_progress = false;
+  return greedy_cover(set, options);
+}
+
+// Runs the numpy reference; returns its own reported algorithm seconds, or < 0.
+double run_reference(const std::string& python, const fs::path& script, const fs::path& in,
+                     double eps, const fs::path& out) {
+  const std::string cmd = python + " " + script.string() + " " + in.string() + " " +
+                          std::to_string(eps) + " " + out.string() + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return -1;
+  std::string text;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe)) text += buf;
+  if (::pclose(pipe) != 0) {
+    std::cerr << "reference failed: " << text;
+    return -1;
+  }
+  // "picked K in S s"
+  std::size_t k = 0;
+  double seconds = -1;
+  if (std::sscanf(text.c_str(), "picked %zu in %lf s", &k, &seconds) != 2) return -1;
+  return seconds;
+}
+
+bool same_file(const fs::path& a, const fs::path& b) {
+  std::ifstream fa(a, std::ios::binary), fb(b, std::ios::binary);
+  std::stringstream sa, sb;
+  sa << fa.rdbuf();
+  sb << fb.rdbuf();
+  return sa.str() == sb.str();
+}
+
+void compare_with_reference(const std::string& python, const fs::path& script, std::size_t n) {
+  const fs::path dir = fs::temp_directory_path() / ("covernet_bench_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const TrajectorySet set = candidates(n);
+  const fs::path in = dir / "candidates.npy";
+  write_trajectory_set_npy(in, set);
+  std::printf("\n== greedy cover vs numpy reference, %zu candidates ==\n", n);
+  std::printf("%8s %6s %14s %14s %9s %s\n", "epsilon", "K", "covernet s", "numpy s", "ratio",
+              "same set");
+  for (double eps : {2.0, 4.0, 8.0}) {
+    std::vector<double> ours;
+    FixedCoverResult result;
+    for (int r = 0; r < 5; ++r) {
+      result = cover(set, eps);
+      ours.push_back(result.seconds);
+    }
+    const fs::path ref_out = dir / "ref.npy", our_out = dir / "ours.npy";
+    write_trajectory_set_npy(our_out, set.subset(result.chosen));
+    const double ref_s = run_reference(python, script, in, eps, ref_out);
+    if (ref_s < 0) {
+      std::printf("%8.1f %6zu %14.4f %14s\n", eps, result.chosen.size(), median(ours), "n/a");
+      continue;
+    }
+    std::printf("%8.1f %6zu %14.4f %14.3f %8.0fx %s\n", eps, result.chosen.size(), median(ours),
+                ref_s, ref_s / median(ours), same_file(ref_out, our_out) ? "yes" : "NO");
+  }
+  fs::remove_all(dir);
+}
+
+struct CaseFigures {
+  double seconds = 0;
+  std::size_t k = 0;
+  std::uint64_t pairs = 0;
+};
+
+// One scale case in a child process: peak RSS is this case's alone.
+void scale_case(std::size_t n, double eps) {
+  int fds[2];
+  if (::pipe(fds) != 0) return;
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::close(fds[0]);
+    const TrajectorySet set = candidates(n);
+    const FixedCoverResult result = cover(set, eps);
+    const CaseFigures figures{result.seconds, result.chosen.size(), result.neighbor_pairs};
+    if (::write(fds[1], &figures, sizeof figures) != sizeof figures) std::_Exit(1);
+    std::_Exit(0);
+  }
+  ::close(fds[1]);
+  CaseFigures figures;
+  const bool ok = ::read(fds[0], &figures, sizeof figures) == sizeof figures;
+  ::close(fds[0]);
+  int status = 0;
+  rusage usage{};
+  ::wait4(pid, &status, 0, &usage);
+  if (!ok || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::printf("%9zu %8.1f  failed\n", n, eps);
+    return;
+  }
+  std::printf("%9zu %8.1f %7zu %10.2f %12.1f %14.0f\n", n, eps, figures.k, figures.seconds,
+              static_cast<double>(usage.ru_maxrss) / 1024.0,
+              static_cast<double>(figures.pairs) / static_cast<double>(n));
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false;
+  fs::path script = fs::path(COVERNET_SHARED_DATA) / ".." / "bench" / "setcover_ref.py";
+  std::string python = "/usr/bin/python3";
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--quick") quick = true;
+    else if (arg == "--reference" && i + 1 < argc) script = argv[++i];
+    else if (arg == "--python" && i + 1 < argc) python = argv[++i];
+    else {
+      std::cerr << "usage: trajset_bench [--quick] [--reference setcover_ref.py] [--python PY]\n";
+      return 2;
+    }
+  }
+  std::printf("trajset_bench: %u hardware threads\n", std::max(1u, static_cast<unsigned>(::sysconf(_SC_NPROCESSORS_ONLN))));
+  if (fs::exists(script)) {
+    compare_with_reference(python, script, 5000);
+  } else {
+    std::printf("numpy reference not found at %s: comparison skipped\n", script.c_str());
+  }
+  std::printf("\n== greedy cover at scale ==\n");
+  std::printf("%9s %8s %7s %10s %12s %14s\n", "N", "epsilon", "K", "seconds", "peak MiB",
+              "neighbours/N");
+  const std::vector<std::size_t> sizes = quick ? std::vector<std::size_t>{20000}
+                                               : std::vector<std::size_t>{20000, 200000};
+  for (std::size_t n : sizes) {
+    for (double eps : {2.0, 4.0, 8.0}) scale_case(n, eps);
+  }
+  return 0;
+}

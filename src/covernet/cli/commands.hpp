@@ -1,0 +1,16 @@
+#pragma once
+// The CLI is thin: each subcommand maps flags onto a module's Options, calls the
+// library, prints progress on stderr and, as its last stdout line, one JSON object.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace covernet::cli {
+
+// What a parsed subcommand will do; returns the process exit code.
+using Action = std::function<int()>;
+
+// `covernet trajset {fixed, coverage, info, sample, curve}`.
+void add_trajset_commands(CLI::App& app, Action& action);
+
+}  // namespace covernet::cli

@@ -1,0 +1,35 @@
+// covernet: multimodal trajectory prediction with trajectory sets (CoverNet, CVPR 2020).
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "covernet/cli/commands.hpp"
+#include "covernet/core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"covernet: multimodal trajectory prediction with trajectory sets"};
+  app.require_subcommand(1);
+  covernet::cli::Action action;
+  covernet::cli::add_trajset_commands(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    return action ? action() : 0;
+  } catch (const covernet::InputError& e) {
+    std::cerr << "covernet: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "covernet: error: " << e.what() << "\n";
+    return 1;
+  } catch (const nlohmann::json::exception& e) {
+    std::cerr << "covernet: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "covernet: internal error: " << e.what() << "\n";
+    return 3;
+  }
+}

@@ -1,0 +1,1 @@
+covernet_library(core SOURCES progress.cpp)

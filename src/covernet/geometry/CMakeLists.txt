@@ -1,0 +1,1 @@
+covernet_library(geometry SOURCES pose2.cpp quaternion.cpp frames.cpp)

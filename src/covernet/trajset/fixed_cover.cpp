@@ -1,0 +1,209 @@
+#include "covernet/trajset/fixed_cover.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <random>
+#include <stdexcept>
+
+#include "covernet/core/progress.hpp"
+#include "covernet/trajset/neighbor_index.hpp"
+
+namespace covernet::trajset {
+
+std::string FixedCoverOptions::validate() const {
+  if (!(epsilon_m > 0.0) || !std::isfinite(epsilon_m)) {
+    return "epsilon_m = " + std::to_string(epsilon_m) + " must be a positive finite distance";
+  }
+  if (repeats < 1) return "repeats = " + std::to_string(repeats) + " must be >= 1";
+  return {};
+}
+
+namespace {
+
+using Count = std::int64_t;
+
+// Number of neighbours of every candidate (itself included): the initial counts.
+// Chunked so that progress is reported between parallel sweeps.
+std::vector<Count> neighbour_counts(const NeighborIndex& index, bool show_progress) {
+  const std::size_t n = index.size();
+  std::vector<Count> counts(n, 0);
+  Progress progress("cover: counting neighbours", n, show_progress);
+  constexpr std::size_t kChunk = 8192;
+  for (std::size_t begin = 0; begin < n; begin += kChunk) {
+    const auto end = static_cast<std::ptrdiff_t>(std::min(n, begin + kChunk));
+#pragma omp parallel for schedule(dynamic, 64)
+    for (std::ptrdiff_t i = static_cast<std::ptrdiff_t>(begin); i < end; ++i) {
+      Count c = 0;
+      index.for_each_neighbor(static_cast<std::size_t>(i), [&](std::uint32_t) { ++c; });
+      counts[static_cast<std::size_t>(i)] = c;
+    }
+    progress.update(static_cast<std::uint64_t>(end));
+  }
+  return counts;
+}
+
+// Marks j's uncovered neighbours covered and returns them.
+std::vector<std::uint32_t> cover_neighbours_of(const NeighborIndex& index, std::size_t j,
+                                               std::vector<std::uint8_t>& covered) {
+  std::vector<std::uint32_t> newly;
+  index.for_each_neighbor(j, [&](std::uint32_t i) {
+    if (!covered[i]) newly.push_back(i);
+  });
+  for (std::uint32_t i : newly) covered[i] = 1;
+  return newly;
+}
+
+// counts[k] -= 1 for every neighbour k of every newly covered i: k no longer gains i.
+// The sum is order-independent, so the parallel result is deterministic.
+void discount(const NeighborIndex& index, const std::vector<std::uint32_t>& newly,
+              std::vector<Count>& counts) {
+  const auto m = static_cast<std::ptrdiff_t>(newly.size());
+#pragma omp parallel for schedule(dynamic, 16) if (m > 32)
+  for (std::ptrdiff_t a = 0; a < m; ++a) {
+    index.for_each_neighbor(newly[a], [&](std::uint32_t k) {
+#pragma omp atomic
+      counts[k] -= 1;
+    });
+  }
+}
+
+std::vector<std::size_t> deterministic_greedy(const NeighborIndex& index,
+                                              std::vector<Count> counts, bool show_progress) {
+  const std::size_t n = index.size();
+  // Max-heap on (count, -index); entries go stale as counts fall and are refreshed
+  // lazily. Since counts only decrease, a popped entry whose count is still current is
+  // the true argmax with the lowest index among ties (as numpy's argmax).
+  struct Entry {
+    Count count;
+    std::uint32_t index;
+  };
+  auto less = [](const Entry& a, const Entry& b) {
+    return a.count < b.count || (a.count == b.count && a.index > b.index);
+  };
+  std::vector<Entry> entries(n);
+  for (std::size_t i = 0; i < n; ++i) entries[i] = {counts[i], static_cast<std::uint32_t>(i)};
+  std::priority_queue<Entry, std::vector<Entry>, decltype(less)> heap(less, std::move(entries));
+
+  std::vector<std::uint8_t> covered(n, 0);
+  std::vector<std::size_t> chosen;
+  std::size_t n_covered = 0;
+  Progress progress("cover: covered", n, show_progress);
+  while (n_covered < n) {
+    const Entry top = heap.top();
+    heap.pop();
+    if (top.count != counts[top.index]) {
+      heap.push({counts[top.index], top.index});
+      continue;
+    }
+    chosen.push_back(top.index);
+    const std::vector<std::uint32_t> newly = cover_neighbours_of(index, top.index, covered);
+    n_covered += newly.size();
+    discount(index, newly, counts);
+    progress.update(n_covered);
+  }
+  return chosen;
+}
+
+// A Fenwick tree over non-negative counts: weighted sampling and point updates in
+// O(log n), for the randomized variant.
+class WeightTree {
+ public:
+  explicit WeightTree(const std::vector<Count>& weights) : tree_(weights.size() + 1, 0) {
+    for (std::size_t i = 0; i < weights.size(); ++i) add(i, weights[i]);
+  }
+  void add(std::size_t i, Count delta) {
+    total_ += delta;
+    for (std::size_t k = i + 1; k < tree_.size(); k += k & (~k + 1)) tree_[k] += delta;
+  }
+  Count total() const { return total_; }
+  // The index i with prefix(i) <= r < prefix(i + 1), for 0 <= r < total().
+  std::size_t find(Count r) const {
+    std::size_t pos = 0;
+    std::size_t step = 1;
+    while (step * 2 < tree_.size()) step *= 2;
+    for (; step > 0; step /= 2) {
+      if (pos + step < tree_.size() && tree_[pos + step] <= r) {
+        pos += step;
+        r -= tree_[pos];
+      }
+    }
+    return pos;
+  }
+
+ private:
+  std::vector<Count> tree_;
+  Count total_ = 0;
+};
+
+// Uniform in [0, bound) from a 64-bit engine, by rejection: the same numbers on every
+// standard library (std::uniform_int_distribution's algorithm is unspecified).
+std::uint64_t uniform_below(std::mt19937_64& engine, std::uint64_t bound) {
+  const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
+                              std::numeric_limits<std::uint64_t>::max() % bound;
+  std::uint64_t r;
+  do {
+    r = engine();
+  } while (r >= limit);
+  return r % bound;
+}
+
+std::vector<std::size_t> randomized_greedy(const NeighborIndex& index, std::vector<Count> counts,
+                                           std::mt19937_64& engine) {
+  const std::size_t n = index.size();
+  WeightTree weights(counts);
+  std::vector<std::uint8_t> covered(n, 0);
+  std::vector<std::size_t> chosen;
+  std::size_t n_covered = 0;
+  while (n_covered < n) {
+    const std::size_t j =
+        weights.find(static_cast<Count>(uniform_below(engine, static_cast<std::uint64_t>(weights.total()))));
+    chosen.push_back(j);
+    const std::vector<std::uint32_t> newly = cover_neighbours_of(index, j, covered);
+    n_covered += newly.size();
+    for (std::uint32_t i : newly) {
+      index.for_each_neighbor(i, [&](std::uint32_t k) {
+        counts[k] -= 1;
+        weights.add(k, -1);
+      });
+    }
+  }
+  return chosen;
+}
+
+}  // namespace
+
+FixedCoverResult greedy_cover(const TrajectorySet& candidates, const FixedCoverOptions& options) {
+  if (const std::string problem = options.validate(); !problem.empty()) {
+    throw std::invalid_argument("FixedCoverOptions: " + problem);
+  }
+  candidates.check_finite("candidates");
+  const auto start = std::chrono::steady_clock::now();
+  FixedCoverResult result;
+  result.n_candidates = candidates.size();
+  if (candidates.empty()) return result;
+
+  const NeighborIndex index(candidates, options.epsilon_m);
+  std::vector<Count> counts = neighbour_counts(index, options.show_progress);
+  for (Count c : counts) result.neighbor_pairs += static_cast<std::uint64_t>(c);
+
+  if (!options.randomized) {
+    result.chosen = deterministic_greedy(index, std::move(counts), options.show_progress);
+  } else {
+    std::mt19937_64 engine(options.seed);
+    Progress progress("cover: randomized bags", static_cast<std::uint64_t>(options.repeats),
+                      options.show_progress);
+    for (int r = 0; r < options.repeats; ++r) {
+      std::vector<std::size_t> bag = randomized_greedy(index, counts, engine);
+      if (r == 0 || bag.size() < result.chosen.size()) result.chosen = std::move(bag);
+      progress.update(static_cast<std::uint64_t>(r + 1));
+    }
+  }
+  result.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace covernet::trajset

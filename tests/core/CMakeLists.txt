@@ -1,0 +1,1 @@
+covernet_test(core SOURCES progress_test.cpp DEPS covernet::core)

@@ -1,0 +1,4 @@
+covernet_test(trajset
+  SOURCES trajectory_set_test.cpp distance_test.cpp neighbor_index_test.cpp fixed_cover_test.cpp
+          coverage_test.cpp set_io_test.cpp candidate_sampler_test.cpp
+  DEPS covernet::trajset)

@@ -1,0 +1,181 @@
+#include "covernet/trajset/fixed_cover.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+
+#include "../support/test_paths.hpp"
+#include "covernet/core/error.hpp"
+#include "covernet/io/atomic_file.hpp"
+#include "covernet/trajset/coverage.hpp"
+#include "covernet/trajset/distance.hpp"
+#include "covernet/trajset/set_io.hpp"
+#include "test_sets.hpp"
+
+namespace covernet::trajset {
+namespace {
+
+FixedCoverResult cover(const TrajectorySet& set, double eps) {
+  FixedCoverOptions options;
+  options.epsilon_m = eps;
+  options.show_progress = false;
+  return greedy_cover(set, options);
+}
+
+TEST(FixedCover, HandComputedOnPointsOnALine) {
+  // Points 0, 1, 2, 3, 10 at epsilon 1. Counts: 2, 3, 3, 2, 1. Pick 1 (tie with 2 goes
+  // to the lower index): covers 0, 1, 2. Uncovered 3 and 10; candidates 2 and 3 both
+  // cover 3 -> pick 2 (already covered itself, as the reference allows). Then 10.
+  const TrajectorySet set = testing::points_on_a_line({0, 1, 2, 3, 10});
+  EXPECT_EQ(cover(set, 1.0).chosen, (std::vector<std::size_t>{1, 2, 4}));
+  // At epsilon 2: counts 3, 4, 4, 3, 1 -> pick 1 (covers 0..3), then 4.
+  EXPECT_EQ(cover(set, 2.0).chosen, (std::vector<std::size_t>{1, 4}));
+  // At epsilon 0.5 nothing covers anything else: every point, in index order.
+  EXPECT_EQ(cover(set, 0.5).chosen, (std::vector<std::size_t>{0, 1, 2, 3, 4}));
+}
+
+TEST(FixedCover, HandComputedTwoPointTrajectories) {
+  // Max point-wise distance decides: a and b agree at t=0 but are 3 m apart at t=1.
+  const TrajectorySet set(3, 2, {0, 0, 0, 0,    // a
+                                 0, 0, 3, 0,    // b
+                                 0, 1, 1.5, 0});  // c: 1 from both at t=0, 1.5 at t=1
+  EXPECT_EQ(cover(set, 1.5).chosen, (std::vector<std::size_t>{2}));
+  EXPECT_EQ(cover(set, 1.4).chosen, (std::vector<std::size_t>{0, 1, 2}));
+}
+
+TEST(FixedCover, CountsNeighbourPairs) {
+  const TrajectorySet set = testing::points_on_a_line({0, 1, 2, 3, 10});
+  EXPECT_EQ(cover(set, 1.0).neighbor_pairs, 11u);  // 2 + 3 + 3 + 2 + 1
+}
+
+// The numpy reference (shared/bench/setcover_ref.py), transcribed: the full coverage
+// matrix in float32, argmax with the lowest index on ties, incremental counts.
+std::vector<std::size_t> matrix_greedy(const TrajectorySet& c, double eps) {
+  const std::size_t n = c.size();
+  const float e = static_cast<float>(eps);
+  std::vector<std::uint8_t> m(n * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      float worst = 0.0f;
+      for (std::size_t t = 0; t < c.horizon(); ++t) {
+        const float dx = c.trajectory(i)[2 * t] - c.trajectory(j)[2 * t];
+        const float dy = c.trajectory(i)[2 * t + 1] - c.trajectory(j)[2 * t + 1];
+        worst = std::max(worst, std::sqrt(dx * dx + dy * dy));
+      }
+      m[i * n + j] = worst <= e;
+    }
+  }
+  std::vector<std::uint8_t> uncovered(n, 1);
+  std::vector<long> counts(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) counts[i] += m[i * n + j];
+  std::vector<std::size_t> chosen;
+  while (std::find(uncovered.begin(), uncovered.end(), 1) != uncovered.end()) {
+    const std::size_t j = static_cast<std::size_t>(std::max_element(counts.begin(), counts.end()) - counts.begin());
+    chosen.push_back(j);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (m[j * n + i] && uncovered[i]) {
+        uncovered[i] = 0;
+        for (std::size_t k = 0; k < n; ++k) counts[k] -= m[k * n + i];
+      }
+    }
+  }
+  return chosen;
+}
+
+TEST(FixedCover, EqualsTheMatrixReferenceOnThousandsOfFutures) {
+  const TrajectorySet set = testing::sampled(3000, 11);
+  for (double eps : {1.0, 2.0, 4.0, 8.0}) {
+    EXPECT_EQ(cover(set, eps).chosen, matrix_greedy(set, eps)) << "epsilon " << eps;
+  }
+}
+
+// The real numpy reference, run on the same file, when python3 with numpy is here.
+TEST(FixedCover, EqualsTheNumpyReferenceScript) {
+  const auto script = covernet::testing::shared_data() / ".." / "bench" / "setcover_ref.py";
+  if (!std::filesystem::exists(script)) GTEST_SKIP() << "reference absent: " << script;
+  if (std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "/usr/bin/python3 with numpy not installed (scripts/install-deps installs it)";
+  }
+  const auto dir = covernet::testing::temp_dir("numpy_ref");
+  const TrajectorySet set = testing::sampled(2500, 5);
+  write_trajectory_set_npy(dir / "c.npy", set);
+  for (double eps : {2.0, 4.0}) {
+    const std::string cmd = "/usr/bin/python3 " + script.string() + " " + (dir / "c.npy").string() +
+                            " " + std::to_string(eps) + " " + (dir / "ref.npy").string() + " >/dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    write_trajectory_set_npy(dir / "ours.npy", set.subset(cover(set, eps).chosen));
+    EXPECT_EQ(io::read_file(dir / "ours.npy"), io::read_file(dir / "ref.npy")) << "epsilon " << eps;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(FixedCover, CoversEveryCandidate) {
+  const TrajectorySet set = testing::sampled(2000, 3);
+  const FixedCoverResult result = cover(set, 2.0);
+  const Nearest nearest = nearest_elements(set.subset(result.chosen), set, Metric::kMax, false);
+  EXPECT_EQ(coverage_at(nearest, {2.0}), std::vector<double>{1.0});
+  // Greedy never picks a candidate that adds nothing: fewer picks than candidates.
+  EXPECT_LT(result.chosen.size(), set.size());
+}
+
+TEST(FixedCover, RandomizedIsSeededAndCovers) {
+  const TrajectorySet set = testing::sampled(2000, 3);
+  FixedCoverOptions options;
+  options.epsilon_m = 2.0;
+  options.randomized = true;
+  options.show_progress = false;
+  options.seed = 1;
+  const auto a = greedy_cover(set, options).chosen;
+  const auto b = greedy_cover(set, options).chosen;
+  options.seed = 2;
+  const auto c = greedy_cover(set, options).chosen;
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  for (const auto* bag : {&a, &c}) {
+    const Nearest nearest = nearest_elements(set.subset(*bag), set, Metric::kMax, false);
+    EXPECT_EQ(coverage_at(nearest, {2.0}), std::vector<double>{1.0});
+  }
+  // More repeats can only shrink the kept bag (the first bag is the one-repeat bag).
+  options.seed = 1;
+  options.repeats = 4;
+  EXPECT_LE(greedy_cover(set, options).chosen.size(), a.size());
+}
+
+TEST(FixedCover, RandomizedPicksOnlyUsefulCandidates) {
+  // Weights are uncovered counts: once 0..3 are covered, 10 is the only choice left.
+  const TrajectorySet set = testing::points_on_a_line({0, 1, 2, 3, 10});
+  FixedCoverOptions options;
+  options.epsilon_m = 3.0;
+  options.randomized = true;
+  options.show_progress = false;
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    options.seed = seed;
+    const auto chosen = greedy_cover(set, options).chosen;
+    ASSERT_EQ(chosen.size(), 2u) << seed;
+    EXPECT_TRUE(std::count(chosen.begin(), chosen.end(), 4u) == 1) << seed;
+  }
+}
+
+TEST(FixedCover, RejectsBadOptionsAndNaN) {
+  const TrajectorySet set = testing::points_on_a_line({0, 1});
+  FixedCoverOptions options;
+  options.epsilon_m = 0.0;
+  EXPECT_THROW(greedy_cover(set, options), std::invalid_argument);
+  options.epsilon_m = -1.0;
+  EXPECT_THROW(greedy_cover(set, options), std::invalid_argument);
+  options.epsilon_m = 1.0;
+  options.repeats = 0;
+  EXPECT_THROW(greedy_cover(set, options), std::invalid_argument);
+  options.repeats = 1;
+  EXPECT_THROW(greedy_cover(testing::points_on_a_line({0, NAN}), options), InputError);
+}
+
+TEST(FixedCover, EmptyCandidatesGiveAnEmptySet) {
+  EXPECT_TRUE(cover(TrajectorySet(0, 12, {}), 2.0).chosen.empty());
+}
+
+}  // namespace
+}  // namespace covernet::trajset
