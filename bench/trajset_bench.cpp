@@ -111,50 +111,64 @@ void compare_with_reference(const std::string& python, const fs::path& script, s
   fs::remove_all(dir);
 }
 
-struct CaseFigures {
-  double seconds = 0;
-  std::size_t k = 0;
-  std::uint64_t pairs = 0;
-};
+// One scale case, run by the child: prints "K seconds pairs" on stdout.
+int run_case(std::size_t n, double eps) {
+  const TrajectorySet set = candidates(n);
+  const FixedCoverResult result = cover(set, eps);
+  std::printf("%zu %.6f %llu\n", result.chosen.size(), result.seconds,
+              static_cast<unsigned long long>(result.neighbor_pairs));
+  return 0;
+}
 
-// One scale case in a child process: peak RSS is this case's alone.
+// One scale case in a fresh process (fork + exec: libgomp's thread pool does not
+// survive a plain fork), so that peak RSS is this case's alone.
 void scale_case(std::size_t n, double eps) {
   int fds[2];
   if (::pipe(fds) != 0) return;
+  const std::string n_arg = std::to_string(n), eps_arg = std::to_string(eps);
   const pid_t pid = ::fork();
   if (pid == 0) {
+    ::dup2(fds[1], STDOUT_FILENO);
     ::close(fds[0]);
-    const TrajectorySet set = candidates(n);
-    const FixedCoverResult result = cover(set, eps);
-    const CaseFigures figures{result.seconds, result.chosen.size(), result.neighbor_pairs};
-    if (::write(fds[1], &figures, sizeof figures) != sizeof figures) std::_Exit(1);
-    std::_Exit(0);
+    ::close(fds[1]);
+    ::execl("/proc/self/exe", "trajset_bench", "--case", n_arg.c_str(), eps_arg.c_str(),
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
   }
   ::close(fds[1]);
-  CaseFigures figures;
-  const bool ok = ::read(fds[0], &figures, sizeof figures) == sizeof figures;
+  std::string text;
+  char buf[256];
+  ssize_t got;
+  while ((got = ::read(fds[0], buf, sizeof buf)) > 0) text.append(buf, static_cast<std::size_t>(got));
   ::close(fds[0]);
   int status = 0;
   rusage usage{};
   ::wait4(pid, &status, 0, &usage);
-  if (!ok || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  std::size_t k = 0;
+  double seconds = 0;
+  unsigned long long pairs = 0;
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 ||
+      std::sscanf(text.c_str(), "%zu %lf %llu", &k, &seconds, &pairs) != 3) {
     std::printf("%9zu %8.1f  failed\n", n, eps);
     return;
   }
-  std::printf("%9zu %8.1f %7zu %10.2f %12.1f %14.0f\n", n, eps, figures.k, figures.seconds,
+  std::printf("%9zu %8.1f %7zu %10.2f %12.1f %14.0f\n", n, eps, k, seconds,
               static_cast<double>(usage.ru_maxrss) / 1024.0,
-              static_cast<double>(figures.pairs) / static_cast<double>(n));
+              static_cast<double>(pairs) / static_cast<double>(n));
   std::fflush(stdout);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // figures appear as they are measured
   bool quick = false;
   fs::path script = fs::path(COVERNET_SHARED_DATA) / ".." / "bench" / "setcover_ref.py";
   std::string python = "/usr/bin/python3";
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
+    // Internal: one scale case in this process (what scale_case runs).
+    if (arg == "--case" && i + 2 < argc) return run_case(std::stoul(argv[i + 1]), std::stod(argv[i + 2]));
     if (arg == "--quick") quick = true;
     else if (arg == "--reference" && i + 1 < argc) script = argv[++i];
     else if (arg == "--python" && i + 1 < argc) python = argv[++i];

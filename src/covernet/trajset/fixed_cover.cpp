@@ -23,7 +23,9 @@ std::string FixedCoverOptions::validate() const {
 
 namespace {
 
-using Count = std::int64_t;
+// Per-candidate state below is kept in the index's tree order ("positions"): the
+// neighbours of one candidate sit at nearby positions, so updates stay in cache.
+using Count = std::int32_t;
 
 // Number of neighbours of every candidate (itself included): the initial counts.
 // Chunked so that progress is reported between parallel sweeps.
@@ -37,7 +39,7 @@ std::vector<Count> neighbour_counts(const NeighborIndex& index, bool show_progre
 #pragma omp parallel for schedule(dynamic, 64)
     for (std::ptrdiff_t i = static_cast<std::ptrdiff_t>(begin); i < end; ++i) {
       Count c = 0;
-      index.for_each_neighbor(static_cast<std::size_t>(i), [&](std::uint32_t) { ++c; });
+      index.for_each_neighbor_position(static_cast<std::uint32_t>(i), [&](std::uint32_t) { ++c; });
       counts[static_cast<std::size_t>(i)] = c;
     }
     progress.update(static_cast<std::uint64_t>(end));
@@ -45,11 +47,11 @@ std::vector<Count> neighbour_counts(const NeighborIndex& index, bool show_progre
   return counts;
 }
 
-// Marks j's uncovered neighbours covered and returns them.
-std::vector<std::uint32_t> cover_neighbours_of(const NeighborIndex& index, std::size_t j,
+// Marks j's uncovered neighbours covered and returns them (positions).
+std::vector<std::uint32_t> cover_neighbours_of(const NeighborIndex& index, std::uint32_t j,
                                                std::vector<std::uint8_t>& covered) {
   std::vector<std::uint32_t> newly;
-  index.for_each_neighbor(j, [&](std::uint32_t i) {
+  index.for_each_neighbor_position(j, [&](std::uint32_t i) {
     if (!covered[i]) newly.push_back(i);
   });
   for (std::uint32_t i : newly) covered[i] = 1;
@@ -61,9 +63,13 @@ std::vector<std::uint32_t> cover_neighbours_of(const NeighborIndex& index, std::
 void discount(const NeighborIndex& index, const std::vector<std::uint32_t>& newly,
               std::vector<Count>& counts) {
   const auto m = static_cast<std::ptrdiff_t>(newly.size());
-#pragma omp parallel for schedule(dynamic, 16) if (m > 32)
+  if (m <= 32) {  // small: one thread, no atomics
+    for (std::uint32_t i : newly) index.for_each_neighbor_position(i, [&](std::uint32_t k) { --counts[k]; });
+    return;
+  }
+#pragma omp parallel for schedule(dynamic, 16)
   for (std::ptrdiff_t a = 0; a < m; ++a) {
-    index.for_each_neighbor(newly[a], [&](std::uint32_t k) {
+    index.for_each_neighbor_position(newly[static_cast<std::size_t>(a)], [&](std::uint32_t k) {
 #pragma omp atomic
       counts[k] -= 1;
     });
@@ -73,18 +79,19 @@ void discount(const NeighborIndex& index, const std::vector<std::uint32_t>& newl
 std::vector<std::size_t> deterministic_greedy(const NeighborIndex& index,
                                               std::vector<Count> counts, bool show_progress) {
   const std::size_t n = index.size();
-  // Max-heap on (count, -index); entries go stale as counts fall and are refreshed
-  // lazily. Since counts only decrease, a popped entry whose count is still current is
-  // the true argmax with the lowest index among ties (as numpy's argmax).
+  // Max-heap on (count, -original index); entries go stale as counts fall and are
+  // refreshed lazily. Since counts only decrease, a popped entry whose count is still
+  // current is the true argmax with the lowest index among ties (as numpy's argmax).
   struct Entry {
     Count count;
-    std::uint32_t index;
+    std::uint32_t original;
+    std::uint32_t position;
   };
   auto less = [](const Entry& a, const Entry& b) {
-    return a.count < b.count || (a.count == b.count && a.index > b.index);
+    return a.count < b.count || (a.count == b.count && a.original > b.original);
   };
   std::vector<Entry> entries(n);
-  for (std::size_t i = 0; i < n; ++i) entries[i] = {counts[i], static_cast<std::uint32_t>(i)};
+  for (std::uint32_t p = 0; p < n; ++p) entries[p] = {counts[p], index.original_index(p), p};
   std::priority_queue<Entry, std::vector<Entry>, decltype(less)> heap(less, std::move(entries));
 
   std::vector<std::uint8_t> covered(n, 0);
@@ -92,14 +99,15 @@ std::vector<std::size_t> deterministic_greedy(const NeighborIndex& index,
   std::size_t n_covered = 0;
   Progress progress("cover: covered", n, show_progress);
   while (n_covered < n) {
-    const Entry top = heap.top();
+    Entry top = heap.top();
     heap.pop();
-    if (top.count != counts[top.index]) {
-      heap.push({counts[top.index], top.index});
+    if (top.count != counts[top.position]) {
+      top.count = counts[top.position];
+      heap.push(top);
       continue;
     }
-    chosen.push_back(top.index);
-    const std::vector<std::uint32_t> newly = cover_neighbours_of(index, top.index, covered);
+    chosen.push_back(top.original);
+    const std::vector<std::uint32_t> newly = cover_neighbours_of(index, top.position, covered);
     n_covered += newly.size();
     discount(index, newly, counts);
     progress.update(n_covered);
@@ -111,16 +119,15 @@ std::vector<std::size_t> deterministic_greedy(const NeighborIndex& index,
 // O(log n), for the randomized variant.
 class WeightTree {
  public:
-  explicit WeightTree(const std::vector<Count>& weights) : tree_(weights.size() + 1, 0) {
-    for (std::size_t i = 0; i < weights.size(); ++i) add(i, weights[i]);
-  }
-  void add(std::size_t i, Count delta) {
+  using Weight = std::int64_t;  // sums of counts exceed 32 bits on large dense inputs
+  explicit WeightTree(std::size_t n) : tree_(n + 1, 0) {}
+  void add(std::size_t i, Weight delta) {
     total_ += delta;
     for (std::size_t k = i + 1; k < tree_.size(); k += k & (~k + 1)) tree_[k] += delta;
   }
-  Count total() const { return total_; }
+  Weight total() const { return total_; }
   // The index i with prefix(i) <= r < prefix(i + 1), for 0 <= r < total().
-  std::size_t find(Count r) const {
+  std::size_t find(Weight r) const {
     std::size_t pos = 0;
     std::size_t step = 1;
     while (step * 2 < tree_.size()) step *= 2;
@@ -134,8 +141,8 @@ class WeightTree {
   }
 
  private:
-  std::vector<Count> tree_;
-  Count total_ = 0;
+  std::vector<Weight> tree_;
+  Weight total_ = 0;
 };
 
 // Uniform in [0, bound) from a 64-bit engine, by rejection: the same numbers on every
@@ -150,23 +157,27 @@ std::uint64_t uniform_below(std::mt19937_64& engine, std::uint64_t bound) {
   return r % bound;
 }
 
-std::vector<std::size_t> randomized_greedy(const NeighborIndex& index, std::vector<Count> counts,
+// Weights are kept by original index, so that the bags drawn for a seed do not depend
+// on the index's internal order.
+std::vector<std::size_t> randomized_greedy(const NeighborIndex& index,
+                                           const std::vector<Count>& counts,
                                            std::mt19937_64& engine) {
   const std::size_t n = index.size();
-  WeightTree weights(counts);
+  WeightTree weights(n);
+  for (std::uint32_t p = 0; p < n; ++p) weights.add(index.original_index(p), counts[p]);
   std::vector<std::uint8_t> covered(n, 0);
   std::vector<std::size_t> chosen;
   std::size_t n_covered = 0;
   while (n_covered < n) {
-    const std::size_t j =
-        weights.find(static_cast<Count>(uniform_below(engine, static_cast<std::uint64_t>(weights.total()))));
+    const std::size_t j = weights.find(static_cast<WeightTree::Weight>(
+        uniform_below(engine, static_cast<std::uint64_t>(weights.total()))));
     chosen.push_back(j);
-    const std::vector<std::uint32_t> newly = cover_neighbours_of(index, j, covered);
+    const std::vector<std::uint32_t> newly =
+        cover_neighbours_of(index, index.position_of(static_cast<std::uint32_t>(j)), covered);
     n_covered += newly.size();
     for (std::uint32_t i : newly) {
-      index.for_each_neighbor(i, [&](std::uint32_t k) {
-        counts[k] -= 1;
-        weights.add(k, -1);
+      index.for_each_neighbor_position(i, [&](std::uint32_t k) {
+        weights.add(index.original_index(k), -1);
       });
     }
   }

@@ -49,11 +49,16 @@ NeighborIndex::NeighborIndex(const TrajectorySet& set, double epsilon_m)
   build(0, static_cast<std::uint32_t>(n));
 
   std::vector<float> keys(n * kKeyDims);
-  sorted_.resize(n * stride_);
+  planar_.resize(n * stride_);
+  position_.resize(n);
   for (std::size_t pos = 0; pos < n; ++pos) {
     const std::size_t i = order_[pos];
+    position_[i] = static_cast<std::uint32_t>(pos);
     std::copy_n(&keys_[i * kKeyDims], kKeyDims, &keys[pos * kKeyDims]);
-    std::copy_n(&original_[i * stride_], stride_, &sorted_[pos * stride_]);
+    for (std::size_t k = 0; k < horizon_; ++k) {
+      planar_[pos * stride_ + k] = original_[i * stride_ + 2 * k];
+      planar_[pos * stride_ + horizon_ + k] = original_[i * stride_ + 2 * k + 1];
+    }
   }
   keys_ = std::move(keys);
 }

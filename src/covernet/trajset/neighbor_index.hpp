@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <vector>
 
@@ -34,12 +35,26 @@ class NeighborIndex {
   // Calls visit(j) for every trajectory j of the set with max_t |q_t - s_j,t| <= epsilon,
   // where `query` holds 2*T floats. Order of calls is unspecified.
   template <typename Visit>
-  void for_each_within(std::span<const float> query, Visit&& visit) const;
+  void for_each_within(std::span<const float> query, Visit&& visit) const {
+    for_each_position_within(query, [&](std::uint32_t pos) { visit(order_[pos]); });
+  }
 
   // Calls visit(j) for the neighbours of the set's own trajectory i (i itself included).
   template <typename Visit>
   void for_each_neighbor(std::size_t i, Visit&& visit) const {
-    for_each_within(std::span<const float>(original_.data() + i * stride_, stride_), visit);
+    for_each_position_within(std::span<const float>(original_.data() + i * stride_, stride_),
+                             [&](std::uint32_t pos) { visit(order_[pos]); });
+  }
+
+  // The same in tree order. Trajectories are stored sorted along the tree, so the
+  // neighbours of one trajectory sit at nearby positions: per-trajectory state kept in
+  // tree order (the greedy cover's counts) is touched with good locality.
+  std::uint32_t original_index(std::uint32_t position) const { return order_[position]; }
+  std::uint32_t position_of(std::uint32_t original) const { return position_[original]; }
+  template <typename Visit>
+  void for_each_neighbor_position(std::uint32_t position, Visit&& visit) const {
+    const float* xs = &planar_[static_cast<std::size_t>(position) * stride_];
+    for_each_position_within_planar(xs, xs + horizon_, visit);
   }
 
  private:
@@ -52,8 +67,13 @@ class NeighborIndex {
     std::uint32_t begin = 0, end = 0;
   };
 
+  // Queries take trajectories in planar form: T x values, then T y values.
+  template <typename Visit>
+  void for_each_position_within(std::span<const float> query, Visit&& visit) const;
+  template <typename Visit>
+  void for_each_position_within_planar(const float* qx, const float* qy, Visit&& visit) const;
   std::uint32_t build(std::uint32_t begin, std::uint32_t end);
-  bool within_exact(const float* query, std::size_t position) const;
+  bool within_exact(const float* qx, const float* qy, std::size_t position) const;
 
   std::size_t horizon_ = 0;
   std::size_t stride_ = 0;
@@ -61,20 +81,39 @@ class NeighborIndex {
   float squared_tolerance_ = 0.0f;
   float prune_margin_ = 0.0f;  // tree pruning slack against rounding in q - eps
   std::size_t key_points_[kKeyPoints] = {};
-  std::vector<std::uint32_t> order_;  // tree position -> original index
+  std::vector<std::uint32_t> order_;     // tree position -> original index
+  std::vector<std::uint32_t> position_;  // original index -> tree position
   std::vector<float> keys_;           // tree position -> kKeyDims key coordinates
-  std::vector<float> sorted_;         // tree position -> 2*T floats
+  std::vector<float> planar_;         // tree position -> T x values, then T y values
   std::vector<float> original_;       // original index -> 2*T floats
   std::vector<Node> nodes_;
 };
 
 template <typename Visit>
-void NeighborIndex::for_each_within(std::span<const float> query, Visit&& visit) const {
+void NeighborIndex::for_each_position_within(std::span<const float> query, Visit&& visit) const {
+  constexpr std::size_t kStackPoints = 64;
+  float stack_buffer[2 * kStackPoints];
+  std::vector<float> heap_buffer;
+  float* planar = stack_buffer;
+  if (horizon_ > kStackPoints) {
+    heap_buffer.resize(2 * horizon_);
+    planar = heap_buffer.data();
+  }
+  for (std::size_t k = 0; k < horizon_; ++k) {
+    planar[k] = query[2 * k];
+    planar[horizon_ + k] = query[2 * k + 1];
+  }
+  for_each_position_within_planar(planar, planar + horizon_, visit);
+}
+
+template <typename Visit>
+void NeighborIndex::for_each_position_within_planar(const float* qx, const float* qy,
+                                                    Visit&& visit) const {
   if (nodes_.empty()) return;
   float q_key[kKeyDims];
   for (std::size_t p = 0; p < kKeyPoints; ++p) {
-    q_key[2 * p] = query[2 * key_points_[p]];
-    q_key[2 * p + 1] = query[2 * key_points_[p] + 1];
+    q_key[2 * p] = qx[key_points_[p]];
+    q_key[2 * p + 1] = qy[key_points_[p]];
   }
   const float reach = epsilon_ + prune_margin_;
   std::uint32_t stack[64];
@@ -90,26 +129,43 @@ void NeighborIndex::for_each_within(std::span<const float> query, Visit&& visit)
       continue;
     }
     for (std::uint32_t pos = node.begin; pos < node.end; ++pos) {
-      const float* key = &keys_[static_cast<std::size_t>(pos) * kKeyDims];
-      bool inside = true;
-      // A coordinate difference above epsilon alone rules the pair out, exactly:
-      // sqrtf(fl(dx*dx)) == |dx| in IEEE arithmetic.
-      for (std::size_t d = 0; d < kKeyDims && inside; ++d) {
-        inside = std::abs(key[d] - q_key[d]) <= epsilon_;
-      }
-      if (inside && within_exact(query.data(), pos)) visit(order_[pos]);
+      if (within_exact(qx, qy, pos)) visit(pos);
     }
   }
 }
 
-inline bool NeighborIndex::within_exact(const float* query, std::size_t position) const {
-  const float* s = &sorted_[position * stride_];
-  for (std::size_t k = 0; k < stride_; k += 2) {
-    const float dx = query[k] - s[k];
-    const float dy = query[k + 1] - s[k + 1];
-    if (dx * dx + dy * dy > squared_tolerance_) return false;
+// The arithmetic is the scalar float32 arithmetic of the reference, lane by lane:
+// four points at a time with the compiler's portable vector types (SSE on x86-64,
+// NEON on arm64), the first T mod 4 points one by one.
+inline bool NeighborIndex::within_exact(const float* qx, const float* qy,
+                                        std::size_t position) const {
+  using Float4 = float __attribute__((vector_size(16)));
+  using Int4 = std::int32_t __attribute__((vector_size(16)));
+  const float* sx = &planar_[position * stride_];
+  const float* sy = sx + horizon_;
+  const float limit = squared_tolerance_;
+  const Float4 limit4 = {limit, limit, limit, limit};
+  // Whole blocks of four from the end of the horizon backwards: the last points differ
+  // most, so a pair that is not within epsilon usually fails on the first block.
+  std::size_t end = horizon_;
+  for (; end >= 4; end -= 4) {
+    Float4 ax, ay, bx, by;
+    std::memcpy(&ax, qx + end - 4, sizeof ax);
+    std::memcpy(&ay, qy + end - 4, sizeof ay);
+    std::memcpy(&bx, sx + end - 4, sizeof bx);
+    std::memcpy(&by, sy + end - 4, sizeof by);
+    const Float4 dx = ax - bx;
+    const Float4 dy = ay - by;
+    const Int4 outside4 = dx * dx + dy * dy > limit4;
+    if (outside4[0] | outside4[1] | outside4[2] | outside4[3]) return false;
   }
-  return true;
+  int outside = 0;
+  for (std::size_t k = 0; k < end; ++k) {
+    const float dx = qx[k] - sx[k];
+    const float dy = qy[k] - sy[k];
+    outside |= static_cast<int>(dx * dx + dy * dy > limit);
+  }
+  return outside == 0;
 }
 
 }  // namespace covernet::trajset
