@@ -30,17 +30,25 @@ set(COVERNET_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/src)
 
 include(cmake/covernet.cmake)
 
-add_subdirectory(src/covernet/core)
-add_subdirectory(src/covernet/io)
-add_subdirectory(src/covernet/geometry)
-add_subdirectory(src/covernet/trajset)
-add_subdirectory(src/covernet/cli)
+# Modules, each a library covernet_<module> (src/covernet/<module>/CMakeLists.txt) with
+# its tests in tests/<module>/. model/ and train/ (libtorch) are added only when Torch
+# is found, so that everything else always builds and tests.
+set(COVERNET_MODULES core io geometry trajset data predict eval raster synth viz cli)
+foreach(module IN LISTS COVERNET_MODULES)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/covernet/${module}/CMakeLists.txt)
+    add_subdirectory(src/covernet/${module})
+  endif()
+endforeach()
 
 if(COVERNET_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  add_subdirectory(tests)
+  foreach(module IN LISTS COVERNET_MODULES)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/${module}/CMakeLists.txt)
+      add_subdirectory(tests/${module})
+    endif()
+  endforeach()
 endif()
 
 if(COVERNET_BUILD_BENCH)

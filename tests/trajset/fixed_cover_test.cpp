@@ -45,6 +45,37 @@ TEST(FixedCover, HandComputedTwoPointTrajectories) {
   EXPECT_EQ(cover(set, 1.4).chosen, (std::vector<std::size_t>{0, 1, 2}));
 }
 
+TEST(FixedCover, UncoveredOnlyFollowsThePapersWording) {
+  // Points 0, 1, 2, 3, 10 at epsilon 1: after picking 1, candidate 2 is covered, so the
+  // paper's variant takes 3 (covering itself) where the reference takes 2.
+  const TrajectorySet set = testing::points_on_a_line({0, 1, 2, 3, 10});
+  FixedCoverOptions options;
+  options.epsilon_m = 1.0;
+  options.uncovered_only = true;
+  options.show_progress = false;
+  EXPECT_EQ(greedy_cover(set, options).chosen, (std::vector<std::size_t>{1, 3, 4}));
+}
+
+TEST(FixedCover, UncoveredOnlySetsAreSparserThanEpsilon) {
+  const TrajectorySet set = testing::sampled(3000, 6);
+  for (bool randomized : {false, true}) {
+    FixedCoverOptions options;
+    options.epsilon_m = 2.0;
+    options.uncovered_only = true;
+    options.randomized = randomized;
+    options.show_progress = false;
+    const TrajectorySet chosen = set.subset(greedy_cover(set, options).chosen);
+    const Nearest self = nearest_elements(chosen, set, Metric::kMax, false);
+    EXPECT_EQ(coverage_at(self, {2.0}), std::vector<double>{1.0});
+    for (std::size_t i = 0; i < chosen.size(); ++i) {
+      for (std::size_t j = i + 1; j < chosen.size(); ++j) {
+        ASSERT_FALSE(within(trajectory_distance(chosen.trajectory(i), chosen.trajectory(j), Metric::kMax), 2.0))
+            << randomized << " " << i << " " << j;
+      }
+    }
+  }
+}
+
 TEST(FixedCover, CountsNeighbourPairs) {
   const TrajectorySet set = testing::points_on_a_line({0, 1, 2, 3, 10});
   EXPECT_EQ(cover(set, 1.0).neighbor_pairs, 11u);  // 2 + 3 + 3 + 2 + 1

@@ -35,6 +35,7 @@ struct FixedArgs {
   std::string candidates, out;
   double epsilon = 0.0;
   bool randomized = false;
+  bool uncovered_only = false;
   std::uint64_t seed = 0;
   int repeats = 1;
   bool quiet = false;
@@ -49,6 +50,7 @@ int run_fixed(const FixedArgs& a) {
   FixedCoverOptions options;
   options.epsilon_m = a.epsilon;
   options.randomized = a.randomized;
+  options.uncovered_only = a.uncovered_only;
   options.seed = a.seed;
   options.repeats = a.repeats;
   options.show_progress = !a.quiet;
@@ -59,6 +61,7 @@ int run_fixed(const FixedArgs& a) {
                   {"epsilon", a.epsilon},
                   {"seconds", result.seconds},
                   {"randomized", a.randomized},
+                  {"uncovered_only", a.uncovered_only},
                   {"out", a.out}};
   if (a.randomized) {
     summary["seed"] = a.seed;
@@ -196,6 +199,8 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_option("--epsilon", args->epsilon, "Tolerance of the max point-wise L2 distance, m")
         ->required();
     c->add_flag("--randomized", args->randomized, "Weighted random greedy (paper appendix)");
+    c->add_flag("--uncovered-only", args->uncovered_only,
+                "Pick only uncovered candidates (the paper's wording; default: as the reference)");
     c->add_option("--seed", args->seed, "Seed of the randomized variant");
     c->add_option("--repeats", args->repeats, "Randomized: bags drawn, smallest kept");
     c->add_option("--out", args->out, "Output set [K, T, 2] float32 .npy")->required();

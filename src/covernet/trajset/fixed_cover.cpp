@@ -77,7 +77,8 @@ void discount(const NeighborIndex& index, const std::vector<std::uint32_t>& newl
 }
 
 std::vector<std::size_t> deterministic_greedy(const NeighborIndex& index,
-                                              std::vector<Count> counts, bool show_progress) {
+                                              std::vector<Count> counts, bool uncovered_only,
+                                              bool show_progress) {
   const std::size_t n = index.size();
   // Max-heap on (count, -original index); entries go stale as counts fall and are
   // refreshed lazily. Since counts only decrease, a popped entry whose count is still
@@ -101,6 +102,7 @@ std::vector<std::size_t> deterministic_greedy(const NeighborIndex& index,
   while (n_covered < n) {
     Entry top = heap.top();
     heap.pop();
+    if (uncovered_only && covered[top.position]) continue;  // never a candidate again
     if (top.count != counts[top.position]) {
       top.count = counts[top.position];
       heap.push(top);
@@ -158,13 +160,18 @@ std::uint64_t uniform_below(std::mt19937_64& engine, std::uint64_t bound) {
 }
 
 // Weights are kept by original index, so that the bags drawn for a seed do not depend
-// on the index's internal order.
+// on the index's internal order. A candidate's weight is the number of uncovered
+// candidates it covers; with uncovered_only, a covered candidate's weight drops to 0.
 std::vector<std::size_t> randomized_greedy(const NeighborIndex& index,
-                                           const std::vector<Count>& counts,
+                                           const std::vector<Count>& counts, bool uncovered_only,
                                            std::mt19937_64& engine) {
   const std::size_t n = index.size();
   WeightTree weights(n);
-  for (std::uint32_t p = 0; p < n; ++p) weights.add(index.original_index(p), counts[p]);
+  std::vector<Count> weight(n);  // by position, mirrors the tree
+  for (std::uint32_t p = 0; p < n; ++p) {
+    weight[p] = counts[p];
+    weights.add(index.original_index(p), counts[p]);
+  }
   std::vector<std::uint8_t> covered(n, 0);
   std::vector<std::size_t> chosen;
   std::size_t n_covered = 0;
@@ -175,8 +182,16 @@ std::vector<std::size_t> randomized_greedy(const NeighborIndex& index,
     const std::vector<std::uint32_t> newly =
         cover_neighbours_of(index, index.position_of(static_cast<std::uint32_t>(j)), covered);
     n_covered += newly.size();
+    if (uncovered_only) {
+      for (std::uint32_t i : newly) {
+        weights.add(index.original_index(i), -weight[i]);
+        weight[i] = 0;
+      }
+    }
     for (std::uint32_t i : newly) {
       index.for_each_neighbor_position(i, [&](std::uint32_t k) {
+        if (uncovered_only && covered[k]) return;  // already out of the draw
+        --weight[k];
         weights.add(index.original_index(k), -1);
       });
     }
@@ -201,13 +216,14 @@ FixedCoverResult greedy_cover(const TrajectorySet& candidates, const FixedCoverO
   for (Count c : counts) result.neighbor_pairs += static_cast<std::uint64_t>(c);
 
   if (!options.randomized) {
-    result.chosen = deterministic_greedy(index, std::move(counts), options.show_progress);
+    result.chosen = deterministic_greedy(index, std::move(counts), options.uncovered_only,
+                                         options.show_progress);
   } else {
     std::mt19937_64 engine(options.seed);
     Progress progress("cover: randomized bags", static_cast<std::uint64_t>(options.repeats),
                       options.show_progress);
     for (int r = 0; r < options.repeats; ++r) {
-      std::vector<std::size_t> bag = randomized_greedy(index, counts, engine);
+      std::vector<std::size_t> bag = randomized_greedy(index, counts, options.uncovered_only, engine);
       if (r == 0 || bag.size() < result.chosen.size()) result.chosen = std::move(bag);
       progress.update(static_cast<std::uint64_t>(r + 1));
     }

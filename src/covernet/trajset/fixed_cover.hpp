@@ -5,8 +5,11 @@
 // <= epsilon, until every candidate is covered. The chosen candidates are the set K.
 //
 // Deterministic variant: ties break to the lowest candidate index, so the result equals
-// the numpy reference (shared/bench/setcover_ref.py) — which, like it, may pick an
-// already covered candidate when it covers the most uncovered ones.
+// the numpy reference (shared/bench/setcover_ref.py) — which may pick an already
+// covered candidate when it covers the most uncovered ones. With `uncovered_only`, picks
+// are restricted to uncovered candidates as the paper's text words it ("consider as
+// candidates those trajectories that have not yet been covered"); then no two elements
+// of the set are within epsilon of each other, as in the published sets.
 // Randomized variant (appendix): each pick is a random candidate with probability
 // proportional to the number of uncovered candidates it covers; repeated `repeats`
 // times, keeping the smallest bag (the first of equal size).
@@ -26,6 +29,7 @@ namespace covernet::trajset {
 
 struct FixedCoverOptions {
   double epsilon_m = 2.0;   // tolerance of the max point-wise L2 distance, > 0
+  bool uncovered_only = false;  // pick only not-yet-covered candidates (paper's wording)
   bool randomized = false;  // the appendix's weighted random variant
   std::uint64_t seed = 0;   // randomized only
   int repeats = 1;          // randomized only: bags drawn, smallest kept; >= 1

@@ -1,5 +1,0 @@
-add_subdirectory(core)
-add_subdirectory(io)
-add_subdirectory(geometry)
-add_subdirectory(trajset)
-add_subdirectory(cli)
