@@ -63,7 +63,10 @@ std::vector<std::uint32_t> cover_neighbours_of(const NeighborIndex& index, std::
 void discount(const NeighborIndex& index, const std::vector<std::uint32_t>& newly,
               std::vector<Count>& counts) {
   const auto m = static_cast<std::ptrdiff_t>(newly.size());
-  if (m <= 32) {  // small: one thread, no atomics
+  // Small batches (most picks after the first few) run on one thread without atomics:
+  // a parallel region per pick costs more than it saves, and far more when the machine
+  // is loaded and a spinning thread waits for a descheduled one.
+  if (m <= 1024) {
     for (std::uint32_t i : newly) index.for_each_neighbor_position(i, [&](std::uint32_t k) { --counts[k]; });
     return;
   }
