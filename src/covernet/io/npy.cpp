@@ -122,18 +122,25 @@ std::size_t element_count(const std::vector<std::size_t>& shape) {
   return n;
 }
 
+// The byte size of a shape, or nullopt when it overflows: a header may claim anything.
+std::optional<std::size_t> byte_count(const std::vector<std::size_t>& shape, std::size_t item) {
+  std::size_t n = item;
+  for (std::size_t d : shape) {
+    if (__builtin_mul_overflow(n, d, &n)) return std::nullopt;
+  }
+  return n;
+}
+
 struct RawArray {
   Header header;
   NpyDtype dtype;
-  std::string bytes;   // the whole file
-  std::size_t offset;  // start of the data
+  std::string_view bytes;  // the whole file
+  std::size_t offset;      // start of the data
 };
 
-RawArray read_raw(const std::filesystem::path& path) {
-  const std::string file = path.string();
+RawArray parse_raw(std::string_view b, const std::string& file) {
   RawArray raw;
-  raw.bytes = read_file(path);
-  const std::string& b = raw.bytes;
+  raw.bytes = b;
   if (b.size() < kMagicSize + 4 || std::memcmp(b.data(), kMagic, kMagicSize) != 0) {
     throw InputError(located(file, "not a .npy file (bad magic)"));
   }
@@ -153,7 +160,7 @@ RawArray read_raw(const std::filesystem::path& path) {
   if (header_start + header_len > b.size()) {
     throw InputError(located(file, "truncated .npy header"));
   }
-  raw.header = HeaderParser(std::string_view(b).substr(header_start, header_len), file).parse();
+  raw.header = HeaderParser(b.substr(header_start, header_len), file).parse();
   raw.offset = header_start + header_len;
   const std::string& descr = raw.header.descr;
   if (descr == "<f4") {
@@ -169,7 +176,11 @@ RawArray read_raw(const std::filesystem::path& path) {
     throw InputError(located(file, "Fortran-ordered arrays are not supported (save with C order)"));
   }
   const std::size_t item = raw.dtype == NpyDtype::kFloat32 ? 4 : 8;
-  const std::size_t expected = element_count(raw.header.shape) * item;
+  const std::optional<std::size_t> bytes = byte_count(raw.header.shape, item);
+  if (!bytes) {
+    throw InputError(located(file, "shape " + shape_string(raw.header.shape) + " is too large"));
+  }
+  const std::size_t expected = *bytes;
   if (b.size() - raw.offset != expected) {
     throw InputError(located(
         file, "data holds " + std::to_string(b.size() - raw.offset) + " bytes, shape " +
@@ -204,14 +215,20 @@ std::vector<T> convert(const RawArray& raw, const std::string& file) {
 }
 
 template <typename T>
-NpyArray<T> read_as(const std::filesystem::path& path) {
-  RawArray raw = read_raw(path);
+NpyArray<T> parse_as(std::string_view bytes, const std::string& where) {
+  const RawArray raw = parse_raw(bytes, where);
   NpyArray<T> out;
   out.shape = raw.header.shape;
   out.stored_dtype = raw.dtype;
-  out.values = raw.dtype == NpyDtype::kFloat32 ? convert<float, T>(raw, path.string())
-                                               : convert<double, T>(raw, path.string());
+  out.values = raw.dtype == NpyDtype::kFloat32 ? convert<float, T>(raw, where)
+                                               : convert<double, T>(raw, where);
   return out;
+}
+
+template <typename T>
+NpyArray<T> read_as(const std::filesystem::path& path) {
+  const std::string bytes = read_file(path);
+  return parse_as<T>(bytes, path.string());
 }
 
 template <typename T>
@@ -254,6 +271,9 @@ std::string shape_string(const std::vector<std::size_t>& shape) {
 }
 
 NpyArray<float> read_npy_f32(const std::filesystem::path& path) { return read_as<float>(path); }
+NpyArray<float> parse_npy_f32(std::string_view bytes, const std::string& where) {
+  return parse_as<float>(bytes, where);
+}
 NpyArray<double> read_npy_f64(const std::filesystem::path& path) { return read_as<double>(path); }
 
 void write_npy(const std::filesystem::path& path, const std::vector<std::size_t>& shape,

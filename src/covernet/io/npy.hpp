@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace covernet::io {
@@ -27,6 +28,9 @@ struct NpyArray {
 NpyArray<float> read_npy_f32(const std::filesystem::path& path);
 // Reads a float32 or float64 array as float64 (exact for both).
 NpyArray<double> read_npy_f64(const std::filesystem::path& path);
+
+// The same from bytes in memory; `where` names the source in error messages.
+NpyArray<float> parse_npy_f32(std::string_view bytes, const std::string& where);
 
 // Writes an array atomically (temporary file, then rename).
 void write_npy(const std::filesystem::path& path, const std::vector<std::size_t>& shape,

@@ -1,5 +1,6 @@
 #include "covernet/io/pickle.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <map>
@@ -67,29 +68,29 @@ class Reader {
         case kEmptyList:
         case kEmptyTuple: push(PickleList{}); break;
         case kList:
-        case kTuple: push(PickleList(pop_to_mark(at))); break;
+        case kTuple: push(adopt(at, pop_to_mark(at))); break;
         case kTuple1:
         case kTuple2:
         case kTuple3: {
           const std::size_t n = op - kTuple1 + 1;
-          if (stack_.size() < n) fail(at, "TUPLE on a short stack");
+          if (available() < n) fail(at, "TUPLE on a short stack");
           PickleList items(stack_.end() - static_cast<std::ptrdiff_t>(n), stack_.end());
           stack_.resize(stack_.size() - n);
-          push(std::move(items));
+          push(adopt(at, std::move(items)));
           break;
         }
         case kAppend: {
-          if (stack_.size() < 2) fail(at, "APPEND on a short stack");
+          if (available() < 2) fail(at, "APPEND on a short stack");
           auto item = stack_.back();
           stack_.pop_back();
-          target_list(at).push_back(std::move(item));
+          PickleList one{std::move(item)};
+          append_to_top(at, one);
           break;
         }
         case kAppends: {
           PickleList items = pop_to_mark(at);
           if (stack_.empty()) fail(at, "APPENDS with no list");
-          PickleList& list = target_list(at);
-          list.insert(list.end(), items.begin(), items.end());
+          append_to_top(at, items);
           break;
         }
         case kBinFloat: {
@@ -137,6 +138,7 @@ class Reader {
   }
   void push(PickleList list) {
     auto node = std::make_shared<PickleValue>();
+    node->height = height_over(list);
     node->value = std::move(list);
     stack_.push_back(std::move(node));
   }
@@ -150,17 +152,46 @@ class Reader {
     if (marks_.empty()) fail(at, "no MARK on the stack");
     const std::size_t mark = marks_.back();
     marks_.pop_back();
+    if (mark > stack_.size()) fail(at, "the stack was consumed below its MARK");
     PickleList items(stack_.begin() + static_cast<std::ptrdiff_t>(mark), stack_.end());
     stack_.resize(mark);
     return items;
   }
-  PickleList& target_list(std::size_t at) {
-    auto& top = stack_.back();
-    if (!top->is_list()) fail(at, "append to something that is not a list");
-    return std::get<PickleList>(top->value);
+  // Attaches `items` to a new list: they are frozen, and its height follows theirs.
+  PickleList adopt(std::size_t at, PickleList items) {
+    for (const auto& item : items) attach(at, *item);
+    return items;
+  }
+  void attach(std::size_t at, PickleValue& child) {
+    child.frozen = true;
+    if (child.height + 1 > kMaxPickleDepth) {
+      fail(at, "lists nested deeper than " + std::to_string(kMaxPickleDepth));
+    }
+  }
+  static int height_over(const PickleList& items) {
+    int h = 0;
+    for (const auto& item : items) h = std::max(h, item->height + 1);
+    return h;
+  }
+  void append_to_top(std::size_t at, const PickleList& items) {
+    PickleValue& top = *stack_.back();
+    if (!top.is_list()) fail(at, "append to something that is not a list");
+    if (top.frozen) fail(at, "append to a list that is already part of another (a cycle?)");
+    for (const auto& item : items) {
+      if (item.get() == &top) fail(at, "a list appended to itself");
+      attach(at, *item);
+    }
+    auto& list = std::get<PickleList>(top.value);
+    list.insert(list.end(), items.begin(), items.end());
+    top.height = std::max(top.height, height_over(items));
+  }
+  // Items above the newest MARK: what an opcode may consume (as in Python's unpickler,
+  // where MARK starts a fresh stack).
+  std::size_t available() const {
+    return stack_.size() - (marks_.empty() ? 0 : marks_.back());
   }
   void memo_put(std::size_t at, std::uint64_t key) {
-    if (stack_.empty()) fail(at, "memo store on an empty stack");
+    if (available() == 0) fail(at, "memo store on an empty stack");
     memo_[key] = stack_.back();
   }
   void memo_get(std::size_t at, std::uint64_t key) {

@@ -19,9 +19,16 @@ struct PickleValue;
 using PickleList = std::vector<std::shared_ptr<PickleValue>>;
 
 // A number or a sequence (list or tuple; both read as lists). Children are shared
-// because a pickle's memo lets one object appear in several places.
+// because a pickle's memo lets one object appear in several places (without copies, so
+// no input can blow up memory by re-referencing). A list is frozen once it becomes
+// another's child, and appending to a frozen list is an error: so no cycle can form, and
+// nesting depth (capped at kMaxPickleDepth) is known when a child is attached.
+inline constexpr int kMaxPickleDepth = 32;
+
 struct PickleValue {
   std::variant<double, std::int64_t, PickleList> value;
+  int height = 0;       // 0 for a number or an empty list; 1 + the tallest child otherwise
+  bool frozen = false;  // attached somewhere: no more appends
 
   bool is_list() const { return std::holds_alternative<PickleList>(value); }
   bool is_number() const { return !is_list(); }
