@@ -15,10 +15,15 @@ endif()
 
 option(COVERNET_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(COVERNET_BUILD_BENCH "Build the bench/ programs" ON)
+option(COVERNET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 # Results must not depend on whether the compiler contracts a*b+c into an FMA: the
 # greedy cover is specified to equal a float32 numpy reference bit for bit.
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off)
+if(COVERNET_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
