@@ -13,4 +13,7 @@ using Action = std::function<int()>;
 // `covernet trajset {fixed, coverage, info, sample, curve}`.
 void add_trajset_commands(CLI::App& app, Action& action);
 
+// `covernet nuscenes {info, helper, futures}`.
+void add_nuscenes_commands(CLI::App& app, Action& action);
+
 }  // namespace covernet::cli

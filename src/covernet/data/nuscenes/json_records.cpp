@@ -1,0 +1,456 @@
+#include "covernet/data/nuscenes/json_records.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <charconv>
+#include <cstdio>
+
+#include "covernet/core/error.hpp"
+#include "covernet/io/atomic_file.hpp"
+
+namespace covernet::data::nuscenes {
+
+using Kind = FieldValue::Kind;
+
+const FieldValue* FlatRecord::find(std::string_view key) const {
+  for (std::size_t i = 0; i < used_; ++i) {
+    if (fields_[i].first == key) return &fields_[i].second;
+  }
+  return nullptr;
+}
+
+std::string FlatRecord::where() const {
+  std::string w = table_ + " record " + std::to_string(index_);
+  if (const FieldValue* t = find("token"); t && t->kind == Kind::kString) {
+    w += " (token " + t->text + ")";
+  }
+  return located(file_, w);
+}
+
+void FlatRecord::fail(std::string_view key, const std::string& problem) const {
+  throw InputError(located(where(), "field '" + std::string(key) + "' " + problem));
+}
+
+const FieldValue& FlatRecord::require(std::string_view key) const {
+  const FieldValue* v = find(key);
+  if (!v) fail(key, "is missing");
+  return *v;
+}
+
+Token FlatRecord::token(std::string_view key) const {
+  const FieldValue& v = require(key);
+  if (v.kind != Kind::kString) fail(key, "is not a string");
+  const auto t = Token::parse(v.text);
+  if (!t) fail(key, "'" + v.text + "' is not a token of 32 hex digits");
+  return *t;
+}
+
+std::optional<Token> FlatRecord::link(std::string_view key) const {
+  const FieldValue& v = require(key);
+  if (v.kind == Kind::kNull || (v.kind == Kind::kString && v.text.empty())) return std::nullopt;
+  return token(key);
+}
+
+std::string FlatRecord::text(std::string_view key) const {
+  const FieldValue& v = require(key);
+  if (v.kind != Kind::kString) fail(key, "is not a string");
+  return v.text;
+}
+
+std::string FlatRecord::text_or(std::string_view key, std::string fallback) const {
+  const FieldValue* v = find(key);
+  if (!v || v->kind == Kind::kNull) return fallback;
+  return text(key);
+}
+
+double FlatRecord::number(std::string_view key) const {
+  const FieldValue& v = require(key);
+  if (v.kind != Kind::kNumber) fail(key, "is not a number");
+  if (!std::isfinite(v.number)) fail(key, "is not finite");
+  return v.number;
+}
+
+std::int64_t FlatRecord::integer(std::string_view key) const {
+  const FieldValue& v = require(key);
+  if (v.kind != Kind::kNumber || !v.is_integer) fail(key, "is not an integer");
+  return v.integer;
+}
+
+std::vector<double> FlatRecord::numbers(std::string_view key, std::size_t size) const {
+  const FieldValue& v = require(key);
+  if (v.kind != Kind::kArray || v.array_other || v.numbers.size() != v.array_size) {
+    fail(key, "is not an array of numbers");
+  }
+  if (v.numbers.size() != size) {
+    fail(key, "has " + std::to_string(v.numbers.size()) + " numbers, expected " +
+                  std::to_string(size));
+  }
+  for (double x : v.numbers) {
+    if (!std::isfinite(x)) fail(key, "holds a non-finite number");
+  }
+  return v.numbers;
+}
+
+std::vector<std::string> FlatRecord::strings(std::string_view key) const {
+  const FieldValue& v = require(key);
+  if (v.kind != Kind::kArray || v.array_other || v.strings.size() != v.array_size) {
+    fail(key, "is not an array of strings");
+  }
+  return v.strings;
+}
+
+namespace {
+
+bool is_ws(char c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t'; }
+
+void append_utf8(std::string& out, std::uint32_t cp) {
+  if (cp < 0x80) {
+    out += static_cast<char>(cp);
+  } else if (cp < 0x800) {
+    out += static_cast<char>(0xC0 | (cp >> 6));
+    out += static_cast<char>(0x80 | (cp & 0x3F));
+  } else if (cp < 0x10000) {
+    out += static_cast<char>(0xE0 | (cp >> 12));
+    out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+    out += static_cast<char>(0x80 | (cp & 0x3F));
+  } else {
+    out += static_cast<char>(0xF0 | (cp >> 18));
+    out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
+    out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+    out += static_cast<char>(0x80 | (cp & 0x3F));
+  }
+}
+
+constexpr int kMaxDepth = 256;  // nesting inside a record; deeper is refused, not recursed
+
+}  // namespace
+
+// The scanner: a top-level array of objects, each object's members read into the
+// reused FlatRecord slots.
+class RecordScanner {
+ public:
+  RecordScanner(std::string_view bytes, const std::filesystem::path& path, const std::string& table,
+                const std::function<void(const FlatRecord&)>& on_record)
+      : begin_(bytes.data()), p_(bytes.data()), end_(bytes.data() + bytes.size()), on_record_(on_record) {
+    record_.file_ = path.string();
+    record_.table_ = table;
+  }
+
+  void run() {
+    ws();
+    if (p_ == end_) syntax("the file is empty");
+    if (*p_ != '[') {
+      throw InputError(located(record_.file_, "expected a JSON array of " + record_.table_ +
+                                                  " records at the top level, found " + kind_at()));
+    }
+    ++p_;
+    ws();
+    if (peek() == ']') {
+      ++p_;
+    } else {
+      for (;;) {
+        ws();
+        if (peek() != '{') {
+          if (p_ == end_) syntax("unexpected end of file (truncated?)");
+          throw InputError(located(record_.file_, record_.table_ + " record " +
+                                                      std::to_string(record_.index_) + " is " + kind_at() +
+                                                      ", expected an object"));
+        }
+        read_record();
+        on_record_(record_);
+        ++record_.index_;
+        ws();
+        const char c = next("',' or ']' after a record");
+        if (c == ']') break;
+        if (c != ',') syntax("expected ',' or ']' after a record");
+      }
+    }
+    ws();
+    if (p_ != end_) syntax("unexpected characters after the top-level array");
+  }
+
+ private:
+  char peek() const { return p_ < end_ ? *p_ : '\0'; }
+  char next(const char* expected) {
+    if (p_ >= end_) syntax(std::string("unexpected end of file (truncated?) where ") + expected + " was due");
+    return *p_++;
+  }
+  void ws() {
+    while (p_ < end_ && is_ws(*p_)) ++p_;
+  }
+  std::string kind_at() const {
+    switch (peek()) {
+      case '{': return "an object";
+      case '[': return "an array";
+      case '"': return "a string";
+      case '\0': return "nothing";
+      default: return "a scalar";
+    }
+  }
+  [[noreturn]] void syntax(const std::string& what) const {
+    throw InputError(located(record_.file_, "malformed JSON near byte " + std::to_string(p_ - begin_) +
+                                                " (in " + record_.table_ + " record " +
+                                                std::to_string(record_.index_) + "): " + what));
+  }
+
+  void read_record() {
+    ++p_;  // '{'
+    record_.used_ = 0;
+    ws();
+    if (peek() == '}') {
+      ++p_;
+      return;
+    }
+    for (;;) {
+      ws();
+      if (peek() != '"') syntax("expected a member name");
+      if (record_.used_ == record_.fields_.size()) record_.fields_.emplace_back();
+      auto& slot = record_.fields_[record_.used_++];
+      read_string(slot.first);
+      ws();
+      if (next("':'") != ':') syntax("expected ':' after a member name");
+      ws();
+      read_field(slot.second);
+      ws();
+      const char c = next("',' or '}'");
+      if (c == '}') return;
+      if (c != ',') syntax("expected ',' or '}' in a record");
+    }
+  }
+
+  void read_field(FieldValue& v) {
+    const char c = peek();
+    if (c == '"') {
+      v.kind = FieldValue::Kind::kString;
+      read_string(v.text);
+    } else if (c == '[') {
+      read_array(v);
+    } else if (c == '{') {
+      v.kind = FieldValue::Kind::kOther;
+      skip_value(1);
+    } else if (c == 't' || c == 'f' || c == 'n') {
+      const int lit = read_literal();
+      v.kind = lit == 2 ? FieldValue::Kind::kNull : FieldValue::Kind::kBool;
+      v.boolean = lit == 1;
+    } else {
+      v.kind = FieldValue::Kind::kNumber;
+      read_number(v.number, v.integer, v.is_integer);
+    }
+  }
+
+  void read_array(FieldValue& v) {
+    ++p_;  // '['
+    v.kind = FieldValue::Kind::kArray;
+    v.numbers.clear();
+    v.strings.clear();
+    v.array_size = 0;
+    v.array_other = false;
+    ws();
+    if (peek() == ']') {
+      ++p_;
+      return;
+    }
+    for (;;) {
+      ws();
+      const char c = peek();
+      ++v.array_size;
+      if (c == '"') {
+        read_string(v.strings.emplace_back());
+      } else if (c == '-' || (c >= '0' && c <= '9')) {
+        double d;
+        std::int64_t i;
+        bool is_int;
+        read_number(d, i, is_int);
+        v.numbers.push_back(d);
+      } else {
+        v.array_other = true;
+        skip_value(1);
+      }
+      ws();
+      const char e = next("',' or ']'");
+      if (e == ']') return;
+      if (e != ',') syntax("expected ',' or ']' in an array");
+    }
+  }
+
+  // 0 false, 1 true, 2 null.
+  int read_literal() {
+    const auto rest = static_cast<std::size_t>(end_ - p_);
+    if (rest >= 4 && std::string_view(p_, 4) == "true") { p_ += 4; return 1; }
+    if (rest >= 5 && std::string_view(p_, 5) == "false") { p_ += 5; return 0; }
+    if (rest >= 4 && std::string_view(p_, 4) == "null") { p_ += 4; return 2; }
+    syntax(p_ == end_ ? "unexpected end of file (truncated?)" : "invalid literal");
+  }
+
+  void read_number(double& d, std::int64_t& i, bool& is_int) {
+    const char* start = p_;
+    if (peek() == '-') ++p_;
+    if (peek() == '0') {
+      ++p_;
+    } else if (peek() >= '1' && peek() <= '9') {
+      while (p_ < end_ && *p_ >= '0' && *p_ <= '9') ++p_;
+    } else {
+      syntax(p_ == end_ ? "unexpected end of file (truncated?)" : "invalid value");
+    }
+    is_int = true;
+    if (peek() == '.') {
+      is_int = false;
+      ++p_;
+      if (!(peek() >= '0' && peek() <= '9')) syntax("a digit must follow '.'");
+      while (p_ < end_ && *p_ >= '0' && *p_ <= '9') ++p_;
+    }
+    if (peek() == 'e' || peek() == 'E') {
+      is_int = false;
+      ++p_;
+      if (peek() == '+' || peek() == '-') ++p_;
+      if (!(peek() >= '0' && peek() <= '9')) syntax("a digit must follow the exponent");
+      while (p_ < end_ && *p_ >= '0' && *p_ <= '9') ++p_;
+    }
+    if (is_int) {
+      const auto r = std::from_chars(start, p_, i);
+      if (r.ec == std::errc()) {
+        d = static_cast<double>(i);
+        return;
+      }
+      is_int = false;  // beyond int64: keep it as a double
+    }
+    const auto r = std::from_chars(start, p_, d);
+    if (r.ec == std::errc::result_out_of_range) {
+      d = start[0] == '-' ? -HUGE_VAL : HUGE_VAL;  // rejected later as non-finite where read
+    } else if (r.ec != std::errc()) {
+      syntax("invalid number");
+    }
+  }
+
+  void read_string(std::string& out) {
+    ++p_;  // opening quote
+    out.clear();
+    const char* run = p_;
+    for (;;) {
+      if (p_ >= end_) syntax("unexpected end of file (truncated?) inside a string");
+      const char c = *p_;
+      if (c == '"') {
+        out.append(run, p_);
+        ++p_;
+        return;
+      }
+      if (static_cast<unsigned char>(c) < 0x20) syntax("control character inside a string");
+      if (c != '\\') {
+        ++p_;
+        continue;
+      }
+      out.append(run, p_);
+      ++p_;
+      const char e = next("an escape");
+      switch (e) {
+        case '"': out += '"'; break;
+        case '\\': out += '\\'; break;
+        case '/': out += '/'; break;
+        case 'b': out += '\b'; break;
+        case 'f': out += '\f'; break;
+        case 'n': out += '\n'; break;
+        case 'r': out += '\r'; break;
+        case 't': out += '\t'; break;
+        case 'u': {
+          std::uint32_t cp = read_hex4();
+          if (cp >= 0xD800 && cp <= 0xDBFF) {
+            if (end_ - p_ < 2 || p_[0] != '\\' || p_[1] != 'u') syntax("unpaired surrogate in \\u escape");
+            p_ += 2;
+            const std::uint32_t lo = read_hex4();
+            if (lo < 0xDC00 || lo > 0xDFFF) syntax("invalid low surrogate in \\u escape");
+            cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
+          } else if (cp >= 0xDC00 && cp <= 0xDFFF) {
+            syntax("unpaired surrogate in \\u escape");
+          }
+          append_utf8(out, cp);
+          break;
+        }
+        default: syntax("invalid escape");
+      }
+      run = p_;
+    }
+  }
+
+  std::uint32_t read_hex4() {
+    if (end_ - p_ < 4) syntax("unexpected end of file (truncated?) in a \\u escape");
+    std::uint32_t v = 0;
+    for (int k = 0; k < 4; ++k) {
+      const char c = *p_++;
+      v <<= 4;
+      if (c >= '0' && c <= '9') v |= static_cast<std::uint32_t>(c - '0');
+      else if (c >= 'a' && c <= 'f') v |= static_cast<std::uint32_t>(c - 'a' + 10);
+      else if (c >= 'A' && c <= 'F') v |= static_cast<std::uint32_t>(c - 'A' + 10);
+      else syntax("invalid \\u escape");
+    }
+    return v;
+  }
+
+  // Validates and skips any value (nested values inside records).
+  void skip_value(int depth) {
+    if (depth > kMaxDepth) syntax("nesting deeper than " + std::to_string(kMaxDepth));
+    ws();
+    const char c = peek();
+    if (c == '"') {
+      read_string(scratch_);
+    } else if (c == '{' || c == '[') {
+      const char close = c == '{' ? '}' : ']';
+      ++p_;
+      ws();
+      if (peek() == close) {
+        ++p_;
+        return;
+      }
+      for (;;) {
+        ws();
+        if (c == '{') {
+          if (peek() != '"') syntax("expected a member name");
+          read_string(scratch_);
+          ws();
+          if (next("':'") != ':') syntax("expected ':' after a member name");
+        }
+        skip_value(depth + 1);
+        ws();
+        const char e = next("',' or a closing bracket");
+        if (e == close) return;
+        if (e != ',') syntax("expected ',' or a closing bracket");
+      }
+    } else if (c == 't' || c == 'f' || c == 'n') {
+      read_literal();
+    } else {
+      double d;
+      std::int64_t i;
+      bool is_int;
+      read_number(d, i, is_int);
+    }
+  }
+
+  const char* begin_;
+  const char* p_;
+  const char* end_;
+  const std::function<void(const FlatRecord&)>& on_record_;
+  FlatRecord record_;
+  std::string scratch_;
+};
+
+void parse_json_records(std::string_view bytes, const std::filesystem::path& path,
+                        const std::string& table,
+                        const std::function<void(const FlatRecord&)>& on_record) {
+  RecordScanner(bytes, path, table, on_record).run();
+}
+
+void read_json_records(const std::filesystem::path& path, const std::string& table,
+                       const std::function<void(const FlatRecord&)>& on_record) {
+  // One read into a buffer of the file's size (io::read_file goes through a
+  // stringstream, which for 500 MB means several reallocations and a copy).
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) io::read_file(path);  // throws its message
+  std::string bytes(std::filesystem::file_size(path), '\0');
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) io::read_file(path);
+  const std::size_t got = std::fread(bytes.data(), 1, bytes.size(), f);
+  std::fclose(f);
+  if (got != bytes.size()) throw InputError(located(path.string(), "read failed"));
+  parse_json_records(bytes, path, table, on_record);
+}
+
+}  // namespace covernet::data::nuscenes

@@ -1,0 +1,122 @@
+#include "covernet/data/nuscenes/split.hpp"
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "covernet/core/error.hpp"
+#include "covernet/data/nuscenes/token.hpp"
+#include "covernet/io/atomic_file.hpp"
+
+namespace covernet::data::nuscenes {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr std::size_t kNumInTrainVal = 200;  // the devkit's NUM_IN_TRAIN_VAL
+
+fs::path prediction_dir(const fs::path& dataroot) { return dataroot / "maps" / "prediction"; }
+
+json parse_json_file(const fs::path& path) {
+  const std::string text = io::read_file(path);
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(located(path.string(), "malformed JSON near byte " + std::to_string(e.byte)));
+  }
+}
+
+// splits.json as {name: [scenes]}, or an empty object when the file is absent.
+json custom_splits(const fs::path& dataroot) {
+  const fs::path path = prediction_dir(dataroot) / "splits.json";
+  if (!fs::exists(path)) return json::object();
+  json splits = parse_json_file(path);
+  if (!splits.is_object()) throw InputError(located(path.string(), "expected {split_name: [scene names]}"));
+  for (auto it = splits.begin(); it != splits.end(); ++it) {
+    const std::string& name = it.key();
+    const json& scenes = it.value();
+    if (!scenes.is_array()) {
+      throw InputError(located(path.string(), "split '" + name + "': expected a list of scene names"));
+    }
+    for (std::size_t i = 0; i < scenes.size(); ++i) {
+      if (!scenes[i].is_string()) {
+        throw InputError(located(path.string(), "split '" + name + "': entry " + std::to_string(i) +
+                                                    " is not a scene name"));
+      }
+    }
+  }
+  return splits;
+}
+
+bool is_agent_token(const std::string& s) {
+  return s.size() == 65 && s[32] == '_' && Token::parse(std::string_view(s).substr(0, 32)) &&
+         Token::parse(std::string_view(s).substr(33));
+}
+
+}  // namespace
+
+const std::vector<std::string>& official_prediction_split_names() {
+  static const std::vector<std::string> names = {"mini_train", "mini_val", "train", "train_val", "val"};
+  return names;
+}
+
+std::vector<std::string> available_split_names(const fs::path& dataroot) {
+  std::vector<std::string> names = official_prediction_split_names();
+  const json custom = custom_splits(dataroot);
+  for (auto it = custom.begin(); it != custom.end(); ++it) {
+    const std::string& name = it.key();
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  }
+  return names;
+}
+
+std::vector<std::string> split_scenes(const fs::path& dataroot, const std::string& name,
+                                      std::string* source) {
+  const json custom = custom_splits(dataroot);
+  if (custom.contains(name)) {
+    if (source) *source = (prediction_dir(dataroot) / "splits.json").string();
+    return custom.at(name).get<std::vector<std::string>>();
+  }
+  if (source) *source = "official";
+  if (name == "mini_train") return official_split_scenes(OfficialSceneList::kMiniTrain);
+  if (name == "mini_val") return official_split_scenes(OfficialSceneList::kMiniVal);
+  if (name == "val") return official_split_scenes(OfficialSceneList::kVal);
+  const auto& train = official_split_scenes(OfficialSceneList::kTrain);
+  if (name == "train") return {train.begin() + kNumInTrainVal, train.end()};
+  if (name == "train_val") return {train.begin(), train.begin() + kNumInTrainVal};
+  std::string known;
+  for (const std::string& n : available_split_names(dataroot)) known += (known.empty() ? "" : ", ") + n;
+  throw InputError("split '" + name + "' is unknown: this dataroot offers " + known +
+                   " (a dataroot may define more in maps/prediction/splits.json)");
+}
+
+PredictionSplit load_prediction_split(const fs::path& dataroot, const std::string& name) {
+  PredictionSplit split;
+  split.name = name;
+  split.scenes = split_scenes(dataroot, name, &split.source);
+  const fs::path path = prediction_dir(dataroot) / "prediction_scenes.json";
+  const json table = parse_json_file(path);
+  if (!table.is_object()) {
+    throw InputError(located(path.string(), "expected {scene_name: [\"<instance>_<sample>\", ...]}"));
+  }
+  for (const std::string& scene : split.scenes) {
+    const auto it = table.find(scene);
+    if (it == table.end()) continue;  // the devkit: prediction_scenes.get(scene, [])
+    if (!it->is_array()) {
+      throw InputError(located(path.string(), "scene '" + scene + "': expected a list of tokens"));
+    }
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const json& t = (*it)[i];
+      if (!t.is_string() || !is_agent_token(t.get<std::string>())) {
+        throw InputError(located(path.string(), "scene '" + scene + "': entry " + std::to_string(i) +
+                                                    " " + t.dump() +
+                                                    " is not \"<instance>_<sample>\" (32 hex digits each)"));
+      }
+      split.tokens.push_back(t.get<std::string>());
+    }
+  }
+  return split;
+}
+
+}  // namespace covernet::data::nuscenes

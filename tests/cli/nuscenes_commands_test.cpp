@@ -1,0 +1,131 @@
+// The `covernet nuscenes` contract: exact spellings, a JSON summary as the last stdout
+// line, devkit-equal helper output, futures as .npy, and bad input that exits non-zero
+// naming the file and record and writes nothing.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "../data/tiny_dataroot.hpp"
+#include "../support/test_paths.hpp"
+#include "covernet/io/npy.hpp"
+#include "run_cli.hpp"
+
+namespace covernet {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::run_cli;
+using testing::TinyWorld;
+
+class NuscenesCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = covernet::testing::temp_dir("cli_nuscenes");
+    TinyWorld().write(dir_);
+    fs::create_directories(dir_ / "maps/prediction");
+    // The tiny world's scene is not a nuScenes scene: its own split file names it.
+    std::ofstream(dir_ / "maps/prediction/prediction_scenes.json")
+        << json{{"scene-a", {TinyWorld::agent(0), TinyWorld::agent(1), TinyWorld::agent(4)}}}.dump();
+    std::ofstream(dir_ / "maps/prediction/splits.json") << R"({"train": ["scene-a"], "val": []})";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string tiny() const { return "--dataroot " + dir_.string() + " --version v1.0-tiny --quiet"; }
+  testing::CliResult run(const std::string& args) const { return run_cli(args, dir_.string()); }
+  fs::path dir_;
+};
+
+TEST_F(NuscenesCli, InfoSummarisesTablesAndSplits) {
+  const auto r = run("nuscenes info " + tiny());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json s = json::parse(r.last_line());
+  EXPECT_EQ(s.at("samples"), 6);
+  EXPECT_EQ(s.at("sample_annotations"), 6);
+  EXPECT_EQ(s.at("maps"), json({"boston-seaport"}));
+  EXPECT_EQ(s.at("split_tokens").at("train"), 3);
+  EXPECT_EQ(s.at("split_tokens").at("mini_val"), 0);
+}
+
+TEST_F(NuscenesCli, HelperWritesTheDevkitKeysWithNulls) {
+  const auto r = run("nuscenes helper " + tiny() + " --split train --out " + path("h.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json s = json::parse(r.last_line());
+  EXPECT_EQ(s.at("tokens"), 3);
+  EXPECT_EQ(s.at("null_velocity"), 1);  // agent 0 has no past
+  const json h = json::parse(testing::slurp(path("h.json")));
+  const json& first = h.at(TinyWorld::agent(0));
+  EXPECT_TRUE(first.at("velocity").is_null());
+  EXPECT_EQ(first.at("past_2s_agent"), json::array());
+  EXPECT_EQ(first.at("future_6s_global").size(), 5u);
+  EXPECT_EQ(h.at(TinyWorld::agent(1)).at("velocity"), 10.0);
+  EXPECT_EQ(first.size(), 13u);
+}
+
+TEST_F(NuscenesCli, FuturesSkipShortTracksAndWriteStates) {
+  // No agent of the tiny world has 12 future points: an error, nothing written.
+  const auto none = run("nuscenes futures " + tiny() + " --split train --out " + path("f.npy"));
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_NE(none.err.find("has no agent with 12 future points"), std::string::npos) << none.err;
+  EXPECT_FALSE(fs::exists(path("f.npy")));
+}
+
+TEST_F(NuscenesCli, BadInputFailsClearlyAndWritesNothing) {
+  const auto unknown = run("nuscenes helper " + tiny() + " --split nope --out " + path("h.json"));
+  EXPECT_NE(unknown.exit_code, 0);
+  EXPECT_NE(unknown.err.find("split 'nope' is unknown"), std::string::npos) << unknown.err;
+  fs::remove(dir_ / "v1.0-tiny/sample.json");
+  const auto missing = run("nuscenes info " + tiny());
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.err.find("sample.json: missing: table 'sample'"), std::string::npos) << missing.err;
+  std::ofstream(path("tokens.json")) << json{TinyWorld::agent(2)}.dump();
+  const auto outside = run("nuscenes helper " + tiny() + " --split train --tokens " + path("tokens.json") +
+                           " --out " + path("h.json"));
+  EXPECT_NE(outside.exit_code, 0);
+  EXPECT_NE(outside.err.find("token " + TinyWorld::agent(2) + " is not in split 'train'"), std::string::npos)
+      << outside.err;
+  EXPECT_FALSE(fs::exists(path("h.json")));
+}
+
+TEST(NuscenesCliMini, HelperEqualsTheDevkitAndFuturesHaveTheirShape) {
+  COVERNET_REQUIRE_SHARED("nuscenes-mini-real/v1.0-mini");
+  COVERNET_REQUIRE_SHARED("reference/helper_scene-0103.json");
+  const fs::path dir = covernet::testing::temp_dir("cli_nuscenes_mini");
+  const std::string root = (covernet::testing::shared_data() / "nuscenes-mini-real").string();
+  const std::string reference = (covernet::testing::shared_data() / "reference/helper_scene-0103.json").string();
+  const auto r = run_cli("nuscenes helper --dataroot " + root + " --version v1.0-mini --split mini_val --tokens " +
+                             reference + " --out " + (dir / "h.json").string(),
+                         dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.last_line()).at("tokens"), 43);
+  const json ours = json::parse(testing::slurp((dir / "h.json").string()));
+  const json ref = json::parse(testing::slurp(reference));
+  for (const auto& [token, rec] : ref.items()) {
+    for (std::size_t i = 0; i < rec.at("future_6s_agent").size(); ++i) {
+      for (int c = 0; c < 2; ++c) {
+        EXPECT_NEAR(ours.at(token).at("future_6s_agent")[i][c].get<double>(),
+                    rec.at("future_6s_agent")[i][c].get<double>(), 1e-6);
+      }
+    }
+    EXPECT_EQ(ours.at(token).at("acceleration").is_null(), rec.at("acceleration").is_null());
+  }
+  const auto f = run_cli("nuscenes futures --dataroot " + root + " --version v1.0-mini --split mini_val --out " +
+                             (dir / "f.npy").string() + " --states-out " + (dir / "s.npy").string(),
+                         dir.string());
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  const json s = json::parse(f.last_line());
+  const auto futures = io::read_npy_f32(dir / "f.npy");
+  const auto states = io::read_npy_f32(dir / "s.npy");
+  EXPECT_EQ(futures.shape, (std::vector<std::size_t>{s.at("n").get<std::size_t>(), 12, 2}));
+  EXPECT_EQ(states.shape, (std::vector<std::size_t>{s.at("n").get<std::size_t>(), 3}));
+  EXPECT_EQ(s.at("n").get<std::size_t>() + s.at("skipped_short").get<std::size_t>(), 61u);
+  for (float v : states.values) EXPECT_TRUE(std::isfinite(v));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace covernet
