@@ -16,4 +16,8 @@ void add_trajset_commands(CLI::App& app, Action& action);
 // `covernet nuscenes {info, helper, futures}`.
 void add_nuscenes_commands(CLI::App& app, Action& action);
 
+// `covernet predict` (physics baselines -> submission JSON) and `covernet evaluate`
+// (submission JSON -> METRICS.json).
+void add_predict_commands(CLI::App& app, Action& action);
+
 }  // namespace covernet::cli

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   covernet::cli::Action action;
   covernet::cli::add_trajset_commands(app, action);
   covernet::cli::add_nuscenes_commands(app, action);
+  covernet::cli::add_predict_commands(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

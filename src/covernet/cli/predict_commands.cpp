@@ -1,0 +1,162 @@
+// `covernet predict` and `covernet evaluate`: the physics baselines over a nuScenes split
+// into the challenge's submission JSON, and the devkit's and the paper's metrics of a
+// submission. Flags map onto covernet::predict / covernet::eval calls; the data come
+// from covernet::data::nuscenes; the last stdout line is a JSON summary.
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "covernet/cli/commands.hpp"
+#include "covernet/cli/output.hpp"
+#include "covernet/core/error.hpp"
+#include "covernet/core/progress.hpp"
+#include "covernet/data/nuscenes/map_expansion.hpp"
+#include "covernet/data/nuscenes/predict_helper.hpp"
+#include "covernet/data/nuscenes/split.hpp"
+#include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/eval/evaluate.hpp"
+#include "covernet/eval/polygon_drivable_area.hpp"
+#include "covernet/predict/physics.hpp"
+#include "covernet/predict/submission.hpp"
+
+namespace covernet::cli {
+
+namespace {
+
+namespace ns = covernet::data::nuscenes;
+using nlohmann::json;
+
+struct PredictArgs {
+  std::string dataroot, version = "v1.0-mini", split, model, out;
+  bool quiet = false;
+};
+
+struct EvaluateArgs {
+  std::string dataroot, version = "v1.0-mini", predictions, out;
+  bool no_off_road = false, quiet = false;
+};
+
+ns::Tables load_tables(const std::string& dataroot, const std::string& version, bool quiet) {
+  ns::LoadOptions options;
+  options.show_progress = !quiet;
+  return ns::Tables::load(dataroot, version, options);
+}
+
+int run_predict(const PredictArgs& a) {
+  check_output_path(a.out, "--out");
+  const auto predictor = predict::make_physics_predictor(a.model);
+  const auto start = std::chrono::steady_clock::now();
+  const ns::Tables tables = load_tables(a.dataroot, a.version, a.quiet);
+  const ns::PredictHelper helper(tables);
+  const ns::PredictionSplit split = ns::load_prediction_split(a.dataroot, a.split);
+  std::vector<predict::Prediction> predictions;
+  predictions.reserve(split.tokens.size());
+  {
+    Progress progress("predict " + a.model, split.tokens.size(), !a.quiet);
+    for (std::size_t i = 0; i < split.tokens.size(); ++i) {
+      predictions.push_back(predictor->predict(helper.agent_sample(split.tokens[i])));
+      progress.update(i + 1);
+    }
+  }
+  predict::write_submission(a.out, predictions);
+  print_summary({{"command", "predict"},
+                 {"model", a.model},
+                 {"split", a.split},
+                 {"n", predictions.size()},
+                 {"out", a.out},
+                 {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}});
+  return 0;
+}
+
+// The devkit's drivable area of a map from its expansion file's drivable_area polygons,
+// in the devkit's drawing order.
+std::unique_ptr<eval::PolygonDrivableArea> load_drivable_area(const std::string& dataroot, const std::string& map) {
+  const auto extent = eval::devkit_map_extent(map);
+  if (!extent) {
+    throw InputError("map '" + map + "': not one of the four nuScenes maps the devkit's OffRoadRate knows " +
+                     "(use --no-off-road)");
+  }
+  const auto expansion = ns::MapExpansion::load(dataroot, map);
+  std::vector<eval::DrivablePolygon> polygons;
+  for (const auto& e : expansion.elements(ns::MapLayer::kDrivableArea)) {
+    for (std::uint32_t i : e.polygons) {
+      polygons.push_back({expansion.polygons()[i].exterior, expansion.polygons()[i].holes});
+    }
+  }
+  return std::make_unique<eval::PolygonDrivableArea>(std::move(polygons), *extent);
+}
+
+int run_evaluate(const EvaluateArgs& a) {
+  check_output_path(a.out, "--out");
+  const auto start = std::chrono::steady_clock::now();
+  const auto predictions = predict::read_submission(a.predictions);
+  const ns::Tables tables = load_tables(a.dataroot, a.version, a.quiet);
+  const ns::PredictHelper helper(tables);
+  // The ground truth of every predicted token, as compute_metrics asks the helper for it.
+  eval::GroundTruthByToken truth;
+  {
+    Progress progress("ground truth", predictions.size(), !a.quiet);
+    for (std::size_t i = 0; i < predictions.size(); ++i) {
+      const std::string token = predictions[i].token();
+      try {
+        const auto sample = helper.agent_sample(token);
+        truth[token] = {sample.future_global, sample.map_name};
+      } catch (const InputError& e) {
+        throw InputError(located(a.predictions, "record " + std::to_string(i) + ": unknown token: " + e.what()));
+      }
+      progress.update(i + 1);
+    }
+  }
+  std::map<std::string, std::unique_ptr<eval::PolygonDrivableArea>> areas;
+  eval::DrivableAreaLookup lookup;
+  if (!a.no_off_road) {
+    lookup = [&](const std::string& map) -> const eval::DrivableArea* {
+      auto& slot = areas[map];
+      if (!slot) slot = load_drivable_area(a.dataroot, map);
+      return slot.get();
+    };
+  }
+  const eval::MetricsReport report = eval::evaluate(predictions, truth, {}, lookup, a.predictions);
+  eval::write_metrics(a.out, report);
+  json summary = report.to_json();
+  summary["command"] = "evaluate";
+  summary["out"] = a.out;
+  summary["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  print_summary(summary);
+  return 0;
+}
+
+}  // namespace
+
+void add_predict_commands(CLI::App& app, Action& action) {
+  {
+    auto args = std::make_shared<PredictArgs>();
+    CLI::App* c = app.add_subcommand("predict", "Physics baseline predictions for a split, as a submission JSON");
+    c->add_option("--dataroot", args->dataroot, "nuScenes dataroot (holds VERSION/ and maps/)")->required();
+    c->add_option("--version", args->version, "Table version folder, e.g. v1.0-mini, v1.0-trainval")
+        ->capture_default_str();
+    c->add_option("--split", args->split, "mini_train | mini_val | train | train_val | val | a splits.json name")
+        ->required();
+    c->add_option("--model", args->model, "constant_velocity_heading | physics_oracle")->required();
+    c->add_option("--out", args->out, "Output submission JSON")->required();
+    c->add_flag("--quiet", args->quiet, "No progress on stderr");
+    c->callback([&action, args] { action = [args] { return run_predict(*args); }; });
+  }
+  {
+    auto args = std::make_shared<EvaluateArgs>();
+    CLI::App* c = app.add_subcommand("evaluate", "The devkit's and the paper's metrics of a submission JSON");
+    c->add_option("--dataroot", args->dataroot, "nuScenes dataroot (holds VERSION/ and maps/)")->required();
+    c->add_option("--version", args->version, "Table version folder, e.g. v1.0-mini, v1.0-trainval")
+        ->capture_default_str();
+    c->add_option("--predictions", args->predictions, "Submission JSON to evaluate")->required();
+    c->add_option("--out", args->out, "Output METRICS.json")->required();
+    c->add_flag("--no-off-road", args->no_off_road, "Skip OffRoadRate (no map expansion needed)");
+    c->add_flag("--quiet", args->quiet, "No progress on stderr");
+    c->callback([&action, args] { action = [args] { return run_evaluate(*args); }; });
+  }
+}
+
+}  // namespace covernet::cli

@@ -1,0 +1,10 @@
+covernet_test(eval
+  SOURCES metrics_test.cpp smoothing_spline_test.cpp off_road_test.cpp polygon_drivable_area_test.cpp
+          evaluate_test.cpp
+  DEPS covernet::eval covernet::predict covernet::data nlohmann_json::nlohmann_json)
+
+# `covernet predict` / `covernet evaluate` end to end: a binary of its own, so that the
+# library tests above build without the whole CLI.
+covernet_test(eval_cli SOURCES cli_test.cpp DEPS covernet::eval covernet::predict nlohmann_json::nlohmann_json)
+target_compile_definitions(eval_cli_test PRIVATE COVERNET_CLI="$<TARGET_FILE:covernet>")
+add_dependencies(eval_cli_test covernet)
