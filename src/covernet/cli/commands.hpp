@@ -13,6 +13,9 @@ using Action = std::function<int()>;
 // `covernet trajset {fixed, coverage, info, sample, curve}`.
 void add_trajset_commands(CLI::App& app, Action& action);
 
+// `covernet synth`: a deterministic synthetic world written as a nuScenes dataroot.
+void add_synth_commands(CLI::App& app, Action& action);
+
 // `covernet nuscenes {info, helper, futures}`.
 void add_nuscenes_commands(CLI::App& app, Action& action);
 

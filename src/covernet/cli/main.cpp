@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   covernet::cli::Action action;
   covernet::cli::add_trajset_commands(app, action);
+  covernet::cli::add_synth_commands(app, action);
   covernet::cli::add_nuscenes_commands(app, action);
   covernet::cli::add_predict_commands(app, action);
   try {
