@@ -4,11 +4,14 @@
 //     be identical, and the ratio of the two algorithm times is printed.
 //  2. 20k and 200k candidates at epsilon 2, 4, 8: time and peak memory, each case in a
 //     child process so that peak RSS belongs to that case alone.
+//  3. Dynamic and hybrid sets, 20k candidates with their states, the default profile grid:
+//     the profile table (RK4 integrations), the P x N cover relation (the hot loop), the
+//     greedy over profiles and the fixed cover of the leftovers, at epsilon 1, 2, 4, 8.
 // Candidates are plausible vehicle futures from the built-in kinematic sampler.
 // A plain program rather than Google Benchmark: the figures that matter are a
 // comparison with an external process and per-case peak memory.
 //
-// Usage: trajset_bench [--quick] [--reference PATH/setcover_ref.py] [--python PYTHON]
+// Usage: trajset_bench [--quick] [--dynamic-only] [--reference PATH/setcover_ref.py] [--python PYTHON]
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -26,7 +29,10 @@
 #include <vector>
 
 #include "covernet/trajset/candidate_sampler.hpp"
+#include "covernet/trajset/control_profiles.hpp"
+#include "covernet/trajset/dynamic_set.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
+#include "covernet/trajset/hybrid_set.hpp"
 #include "covernet/trajset/set_io.hpp"
 
 namespace fs = std::filesystem;
@@ -158,11 +164,60 @@ void scale_case(std::size_t n, double eps) {
   std::fflush(stdout);
 }
 
+
+// Section 3: dynamic and hybrid sets on 20k candidates.
+void dynamic_hybrid_section() {
+  constexpr std::size_t kN = 20000;
+  CandidateSamplerOptions sampler;
+  sampler.count = kN;
+  sampler.seed = 2020;
+  const SampledCandidates sampled = sample_candidates(sampler);
+  const std::vector<float> speeds = speeds_from_states(sampled.states, kN, "states");
+  const std::vector<ControlProfile> profiles = make_control_profiles(ControlGridOptions{});
+  const DynamicSetModel model;
+  std::printf("\n== dynamic / hybrid sets, %zu candidates, %zu profiles (lat -4..4, lon -4..3 by 0.25 m/s^2) ==\n",
+              kN, profiles.size());
+  const auto start = std::chrono::steady_clock::now();
+  const ProfileTable table(model, profiles, speeds);
+  const double table_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::size_t knots = 0;
+  for (std::size_t k = 0; k < 4096; ++k) knots += table.has_knot(k);
+  // Left-turn profiles copy their right-turn mirrors, so about half of these are integrated.
+  std::printf("profile table: %zu knots x %zu profiles = %zu knot trajectories in %.2f s (%.2f us each)\n",
+              knots, profiles.size(), knots * profiles.size(), table_s,
+              1e6 * table_s / static_cast<double>(knots * profiles.size()));
+  std::printf("%8s %9s %9s %10s %9s %9s %7s %11s %9s %9s %9s\n", "epsilon", "relation", "Mpairs/s",
+              "pairs", "profiles", "dyn cov", "fixed+", "hybrid K", "fixed K", "greedy s", "leftover s");
+  for (double eps : {1.0, 2.0, 4.0, 8.0}) {
+    const CoverRelation relation = profile_cover_relation(table, sampled.futures, speeds, eps, false);
+    DynamicCoverOptions options;
+    options.epsilon_m = eps;
+    options.show_progress = false;
+    const DynamicCoverResult cover = greedy_profile_cover(relation, options);
+    std::vector<std::size_t> left;
+    for (std::size_t i = 0; i < kN; ++i) {
+      if (!cover.covered[i]) left.push_back(i);
+    }
+    FixedCoverOptions fixed;
+    fixed.epsilon_m = eps;
+    fixed.show_progress = false;
+    const FixedCoverResult leftovers = greedy_cover(sampled.futures.subset(left), fixed);
+    const FixedCoverResult all_fixed = greedy_cover(sampled.futures, fixed);
+    const double mpairs = static_cast<double>(profiles.size()) * kN / relation.seconds / 1e6;
+    std::printf("%8.1f %8.3fs %9.0f %10zu %9zu %8.1f%% %7zu %11zu %9zu %9.4f %9.3f\n", eps, relation.seconds, mpairs,
+                relation.candidates.size(), cover.chosen.size(),
+                100.0 * static_cast<double>(cover.n_covered) / kN, leftovers.chosen.size(),
+                cover.chosen.size() + leftovers.chosen.size(), all_fixed.chosen.size(), cover.greedy_seconds,
+                leftovers.seconds);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // figures appear as they are measured
   bool quick = false;
+  bool dynamic_only = false;  // section 3 alone
   fs::path script = fs::path(COVERNET_SHARED_DATA) / ".." / "bench" / "setcover_ref.py";
   std::string python = "/usr/bin/python3";
   for (int i = 1; i < argc; ++i) {
@@ -170,14 +225,19 @@ int main(int argc, char** argv) {
     // Internal: one scale case in this process (what scale_case runs).
     if (arg == "--case" && i + 2 < argc) return run_case(std::stoul(argv[i + 1]), std::stod(argv[i + 2]));
     if (arg == "--quick") quick = true;
+    else if (arg == "--dynamic-only") dynamic_only = true;
     else if (arg == "--reference" && i + 1 < argc) script = argv[++i];
     else if (arg == "--python" && i + 1 < argc) python = argv[++i];
     else {
-      std::cerr << "usage: trajset_bench [--quick] [--reference setcover_ref.py] [--python PY]\n";
+      std::cerr << "usage: trajset_bench [--quick] [--dynamic-only] [--reference setcover_ref.py] [--python PY]\n";
       return 2;
     }
   }
   std::printf("trajset_bench: %u hardware threads\n", std::max(1u, static_cast<unsigned>(::sysconf(_SC_NPROCESSORS_ONLN))));
+  if (dynamic_only) {
+    dynamic_hybrid_section();
+    return 0;
+  }
   if (fs::exists(script)) {
     compare_with_reference(python, script, 5000);
   } else {
@@ -191,5 +251,6 @@ int main(int argc, char** argv) {
   for (std::size_t n : sizes) {
     for (double eps : {2.0, 4.0, 8.0}) scale_case(n, eps);
   }
+  dynamic_hybrid_section();
   return 0;
 }

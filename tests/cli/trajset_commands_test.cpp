@@ -11,6 +11,9 @@
 #include "../support/test_paths.hpp"
 #include "covernet/io/npy.hpp"
 #include "covernet/trajset/candidate_sampler.hpp"
+#include "covernet/trajset/distance.hpp"
+#include "covernet/trajset/dynamic_set.hpp"
+#include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
 #include "run_cli.hpp"
 
@@ -126,6 +129,159 @@ TEST_F(TrajsetCli, BadInputFailsClearlyAndWritesNothing) {
                      path("cand.npy") + " --epsilon 2 --metric l1"),
                  "--metric");
   EXPECT_FALSE(fs::exists(out));
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
+  }
+}
+
+// A PNG's size from its IHDR chunk (the full decode is tested in tests/viz).
+struct PngHeader {
+  bool signature = false;
+  std::uint32_t width = 0, height = 0;
+  std::size_t bytes = 0;
+};
+PngHeader png_header(const std::string& path) {
+  const std::string data = testing::slurp(path);
+  PngHeader h;
+  h.bytes = data.size();
+  if (data.size() < 24) return h;
+  h.signature = data.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && data.compare(12, 4, "IHDR") == 0;
+  auto be32 = [&](std::size_t at) {
+    return (std::uint32_t(std::uint8_t(data[at])) << 24) | (std::uint32_t(std::uint8_t(data[at + 1])) << 16) |
+           (std::uint32_t(std::uint8_t(data[at + 2])) << 8) | std::uint32_t(std::uint8_t(data[at + 3]));
+  };
+  h.width = be32(16);
+  h.height = be32(20);
+  return h;
+}
+
+class DynamicCli : public TrajsetCli {
+ protected:
+  void SetUp() override {
+    TrajsetCli::SetUp();
+    trajset::CandidateSamplerOptions options;
+    options.count = 800;
+    options.seed = 12;
+    const auto sampled = trajset::sample_candidates(options);
+    trajset::write_trajectory_set_npy(dir_ / "f.npy", sampled.futures);
+    io::write_npy(dir_ / "s.npy", {800, 3}, sampled.states);
+    futures_ = sampled.futures;
+    speeds_ = trajset::speeds_from_states(sampled.states, 800, "s");
+  }
+  std::string inputs() const { return " --candidates " + path("f.npy") + " --states " + path("s.npy"); }
+  trajset::TrajectorySet futures_;
+  std::vector<float> speeds_;
+};
+
+// A coarse grid keeps these runs short.
+const std::string kGrid = " --grid lat=-4:4:0.5,lon=-4:3:0.5 --quiet";
+
+TEST_F(DynamicCli, DynamicHybridExpand) {
+  const auto d = run("trajset dynamic" + inputs() + " --epsilon 2" + kGrid + " --out " + path("dyn.json"));
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  const json ds = json::parse(d.last_line());
+  EXPECT_EQ(ds.at("n_candidates"), 800);
+  EXPECT_EQ(ds.at("n_profiles_grid"), 17 * 15);
+  const auto dyn = trajset::read_dynamic_set(path("dyn.json"));
+  EXPECT_FALSE(dyn.hybrid);
+  EXPECT_EQ(ds.at("k").get<std::size_t>(), dyn.profiles.size());
+  EXPECT_GT(ds.at("coverage").get<double>(), 0.2);
+  EXPECT_LT(ds.at("coverage").get<double>(), 1.0);
+  // The claimed coverage is what the saved set gives when materialised per candidate.
+  const auto nearest = trajset::nearest_in_dynamic_set(dyn, futures_, speeds_);
+  std::size_t covered = 0;
+  for (double v : nearest) covered += trajset::within(v, 2.0);
+  EXPECT_EQ(covered, ds.at("covered").get<std::size_t>());
+
+  const auto h = run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --out " + path("hyb.json"));
+  ASSERT_EQ(h.exit_code, 0) << h.err;
+  const json hs = json::parse(h.last_line());
+  EXPECT_EQ(hs.at("coverage"), 1.0);
+  EXPECT_EQ(hs.at("k"), hs.at("k_dynamic").get<std::size_t>() + hs.at("k_fixed").get<std::size_t>());
+  EXPECT_EQ(hs.at("k_dynamic"), ds.at("k"));  // the same greedy over profiles
+  const auto hyb = trajset::read_dynamic_set(path("hyb.json"));
+  for (double v : trajset::nearest_in_dynamic_set(hyb, futures_, speeds_)) ASSERT_TRUE(trajset::within(v, 2.0));
+
+  const auto e = run("trajset expand --set " + path("hyb.json") + " --speed 7.5 --accel 0.3 --yaw-rate 0.01 --out " +
+                     path("at.npy"));
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const json es = json::parse(e.last_line());
+  EXPECT_EQ(es.at("k"), hs.at("k"));
+  const auto at = trajset::read_trajectory_set(path("at.npy"));
+  EXPECT_EQ(at.size(), hyb.size());
+  EXPECT_EQ(at.horizon(), 12u);
+  EXPECT_EQ(at.values(), hyb.materialise(7.5).values());
+
+  // Same input, same files.
+  ASSERT_EQ(run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --out " + path("hyb2.json")).exit_code, 0);
+  EXPECT_EQ(testing::slurp(path("hyb.json")), testing::slurp(path("hyb2.json")));
+
+  const auto p = run("trajset plot --set " + path("hyb.json") + " --speed 7.5 --out " + path("hyb.png"));
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const PngHeader png = png_header(path("hyb.png"));
+  ASSERT_TRUE(png.signature);
+  EXPECT_EQ(png.width, 640u);
+  EXPECT_EQ(png.height, 720u);
+  EXPECT_GT(png.bytes, 10000u);  // a blank picture compresses to a few hundred bytes
+  expect_failure(run("trajset plot --set " + path("hyb.json") + " --out " + path("x.png")), "--speed");
+}
+
+TEST_F(DynamicCli, CurveWithStatesAddsHybridAndWritesAPlot) {
+  const auto c = run("trajset curve" + inputs() + " --epsilons 2,4" + kGrid + " --out " + path("curve.json") +
+                     " --png " + path("curve.png"));
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const json curve = json::parse(c.last_line());
+  EXPECT_EQ(curve, json::parse(testing::slurp(path("curve.json"))));
+  ASSERT_EQ(curve.at("hybrid").size(), 2u);
+  for (std::size_t e = 0; e < 2; ++e) {
+    EXPECT_EQ(curve.at("hybrid")[e], curve.at("hybrid_dynamic")[e].get<std::size_t>() +
+                                         curve.at("hybrid_fixed")[e].get<std::size_t>());
+    EXPECT_LT(curve.at("hybrid")[e].get<std::size_t>(), curve.at("fixed")[e].get<std::size_t>());
+  }
+  // The fixed numbers are those of the fixed-only curve.
+  const auto f = run("trajset curve --candidates " + path("f.npy") + " --epsilons 2,4 --quiet");
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  EXPECT_EQ(json::parse(f.last_line()).at("fixed"), curve.at("fixed"));
+  EXPECT_FALSE(json::parse(f.last_line()).contains("hybrid"));
+
+  const PngHeader png = png_header(path("curve.png"));
+  ASSERT_TRUE(png.signature);
+  EXPECT_EQ(png.width, 800u);
+  EXPECT_EQ(png.height, 560u);
+  EXPECT_GT(png.bytes, 10000u);
+}
+
+TEST_F(DynamicCli, BadInputFailsClearlyAndWritesNothing) {
+  const std::string out = " --out " + path("never.json");
+  io::write_npy(path("s_short.npy"), {799, 3}, std::vector<float>(799 * 3, 1.0f));
+  expect_failure(run("trajset dynamic --candidates " + path("f.npy") + " --states " + path("s_short.npy") +
+                     " --epsilon 2" + kGrid + out),
+                 path("s_short.npy") + ": holds 799 states for 800 candidates");
+  io::write_npy(path("s_flat.npy"), {800, 2}, std::vector<float>(1600, 1.0f));
+  expect_failure(run("trajset hybrid --candidates " + path("f.npy") + " --states " + path("s_flat.npy") +
+                     " --epsilon 2" + kGrid + out),
+                 "shape (800, 2)");
+  std::vector<float> states(800 * 3, 1.0f);
+  states[3 * 17] = NAN;
+  io::write_npy(path("s_nan.npy"), {800, 3}, states);
+  expect_failure(run("trajset dynamic --candidates " + path("f.npy") + " --states " + path("s_nan.npy") +
+                     " --epsilon 2" + kGrid + out),
+                 path("s_nan.npy") + ": row 17: speed is NaN");
+  expect_failure(run("trajset dynamic" + inputs() + " --epsilon 0" + kGrid + out), "--epsilon");
+  expect_failure(run("trajset dynamic" + inputs() + " --epsilon 2 --grid lat=1:0:1" + out), "--grid");
+  expect_failure(run("trajset dynamic --candidates " + path("missing.npy") + " --states " + path("s.npy") +
+                     " --epsilon 2" + out),
+                 path("missing.npy") + ": no such file");
+  expect_failure(run("trajset dynamic" + inputs() + " --epsilon 2 --wheelbase -1" + kGrid + out), "wheelbase_m");
+  expect_failure(run("trajset curve" + inputs() + " --epsilons 2,-1" + kGrid), "--epsilons");
+  expect_failure(run("trajset expand --set " + path("missing.json") + " --speed 3 --out " + path("x.npy")),
+                 "missing.json");
+  expect_failure(run("trajset expand --set " + path("f.npy") + " --speed 3 --out " + path("x.npy")),
+                 "not valid JSON");
+  ASSERT_EQ(run("trajset dynamic" + inputs() + " --epsilon 4" + kGrid + " --out " + path("ok.json")).exit_code, 0);
+  expect_failure(run("trajset expand --set " + path("ok.json") + " --speed -2 --out " + path("x.npy")), "--speed");
+  EXPECT_FALSE(fs::exists(path("never.json")));
+  EXPECT_FALSE(fs::exists(path("x.npy")));
   for (const auto& entry : fs::directory_iterator(dir_)) {
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
   }

@@ -10,7 +10,7 @@ namespace covernet::cli {
 // What a parsed subcommand will do; returns the process exit code.
 using Action = std::function<int()>;
 
-// `covernet trajset {fixed, coverage, info, sample, curve}`.
+// `covernet trajset {fixed, coverage, info, sample, curve, dynamic, hybrid, expand, plot}`.
 void add_trajset_commands(CLI::App& app, Action& action);
 
 // `covernet synth`: a deterministic synthetic world written as a nuScenes dataroot.

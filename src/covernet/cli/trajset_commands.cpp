@@ -1,5 +1,7 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -10,10 +12,16 @@
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/io/npy.hpp"
 #include "covernet/trajset/candidate_sampler.hpp"
+#include "covernet/trajset/control_profiles.hpp"
 #include "covernet/trajset/coverage.hpp"
 #include "covernet/trajset/distance.hpp"
+#include "covernet/trajset/dynamic_set.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
+#include "covernet/trajset/hybrid_set.hpp"
+#include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
+#include "covernet/viz/plot.hpp"
+#include "covernet/viz/trajset_picture.hpp"
 
 namespace covernet::cli {
 
@@ -158,29 +166,335 @@ int run_sample(const SampleArgs& a) {
   return 0;
 }
 
-struct CurveArgs {
+// Flags shared by the dynamic, hybrid and curve subcommands: the model and the grid.
+struct DynamicFlags {
+  std::string states;
+  double wheelbase_m = 2.8;
+  double dt_s = 0.5;
+  double step_s = 0.05;
+  double max_steer_rad = 0.0;
+  int knots_per_octave = 64;
+  std::string grid;
+  std::vector<double> segment_ends;
+  std::size_t min_new = 1;
+  std::size_t max_profiles = 0;
+};
+
+void add_dynamic_flags(CLI::App* c, DynamicFlags& f, bool states_required) {
+  auto* states = c->add_option("--states", f.states,
+                               "Present states [N, 3] (speed m/s, accel m/s^2, yaw rate rad/s) .npy");
+  if (states_required) states->required();
+  c->add_option("--wheelbase", f.wheelbase_m, "Wheelbase b, m")->capture_default_str();
+  c->add_option("--dt", f.dt_s, "Seconds between output points")->capture_default_str();
+  c->add_option("--step", f.step_s, "Internal integration step, s")->capture_default_str();
+  c->add_option("--max-steer", f.max_steer_rad, "Steering angle limit, rad (0: none)")->capture_default_str();
+  c->add_option("--knots-per-octave", f.knots_per_octave,
+                "Speed knots: 1/n m/s apart below 2 m/s, n per octave above (power of two)")
+      ->capture_default_str();
+  c->add_option("--grid", f.grid,
+                "Profile grid, m/s^2: lat=MIN:MAX:STEP,lon=MIN:MAX:STEP (default lat=-4:4:0.25,lon=-4:3:0.25)");
+  c->add_option("--segment-ends", f.segment_ends,
+                "Piecewise-constant profiles: segment ends in s, comma separated (default: one segment)")
+      ->delimiter(',');
+  c->add_option("--min-new", f.min_new, "Stop picking profiles that cover fewer new candidates")
+      ->capture_default_str();
+  c->add_option("--max-profiles", f.max_profiles, "At most this many profiles (0: no limit)");
+}
+
+// What the dynamic subcommands read and build from the flags, checked.
+struct DynamicInput {
+  TrajectorySet candidates;
+  std::vector<float> speeds;
+  std::vector<ControlProfile> profiles;
+  DynamicCoverOptions options;
+};
+
+DynamicInput load_dynamic_input(const std::string& candidates_path, const DynamicFlags& f, bool quiet) {
+  DynamicInput in;
+  in.candidates = read_trajectory_set(candidates_path);
+  if (in.candidates.empty()) throw InputError(located(candidates_path, "holds no trajectories"));
+  in.candidates.check_finite(candidates_path);
+  const io::NpyArray<float> states = io::read_npy_f32(f.states);
+  if (states.shape.size() != 2 || states.shape[1] != 3) {
+    throw InputError(located(f.states, "has shape " + io::shape_string(states.shape) +
+                                           ", expected [N, 3] (speed, accel, yaw rate)"));
+  }
+  if (states.shape[0] != in.candidates.size()) {
+    throw InputError(located(f.states, "holds " + std::to_string(states.shape[0]) + " states for " +
+                                           std::to_string(in.candidates.size()) + " candidates in " +
+                                           candidates_path));
+  }
+  in.speeds = speeds_from_states(states.values, in.candidates.size(), f.states);
+
+  ControlGridOptions grid;
+  if (!f.grid.empty()) {
+    if (const std::string p = parse_control_grid(f.grid, grid); !p.empty()) throw InputError("--grid: " + p);
+  }
+  const double horizon_s = f.dt_s * static_cast<double>(in.candidates.horizon());
+  if (f.segment_ends.empty()) {
+    grid.segment_ends_s = {horizon_s};
+  } else {
+    grid.segment_ends_s = f.segment_ends;
+  }
+  if (const std::string p = grid.validate(); !p.empty()) throw InputError("--grid/--segment-ends: " + p);
+  in.profiles = make_control_profiles(grid);
+
+  DynamicSetModel& model = in.options.model;
+  model.bicycle.wheelbase_m = f.wheelbase_m;
+  model.bicycle.dt_s = f.dt_s;
+  model.bicycle.horizon = in.candidates.horizon();
+  model.bicycle.step_s = f.step_s;
+  model.bicycle.max_steer_rad = f.max_steer_rad;
+  model.speed_knots_per_octave = f.knots_per_octave;
+  if (const std::string p = model.validate(); !p.empty()) {
+    throw InputError("model flags (--wheelbase, --dt, --step, --max-steer, --knots-per-octave): " + p);
+  }
+  if (f.min_new < 1) throw InputError("--min-new: must be >= 1");
+  in.options.min_new_candidates = f.min_new;
+  in.options.max_profiles = f.max_profiles;
+  in.options.show_progress = !quiet;
+  return in;
+}
+
+struct DynamicArgs {
   std::string candidates, out;
-  std::vector<double> epsilons;
+  double epsilon = 0.0;
+  DynamicFlags flags;
   bool quiet = false;
 };
+
+int run_dynamic(const DynamicArgs& a) {
+  check_epsilons({a.epsilon}, "--epsilon");
+  check_output_path(a.out, "--out");
+  DynamicInput in = load_dynamic_input(a.candidates, a.flags, a.quiet);
+  in.options.epsilon_m = a.epsilon;
+  const DynamicCoverResult result = prune_profiles(in.candidates, in.speeds, in.profiles, in.options);
+  const DynamicSet set = make_dynamic_set(in.profiles, result, in.options);
+  write_dynamic_set(a.out, set);
+  const double coverage = static_cast<double>(result.n_covered) / static_cast<double>(result.n_candidates);
+  std::cerr << "dynamic set: " << set.size() << " of " << result.n_profiles << " profiles cover "
+            << 100.0 * coverage << "% of " << result.n_candidates << " candidates at " << a.epsilon << " m\n";
+  print_summary({{"k", set.size()},
+                 {"n_profiles_grid", result.n_profiles},
+                 {"n_candidates", result.n_candidates},
+                 {"covered", result.n_covered},
+                 {"coverage", coverage},
+                 {"epsilon", a.epsilon},
+                 {"pairs", result.pairs},
+                 {"table_seconds", result.table_seconds},
+                 {"relation_seconds", result.relation_seconds},
+                 {"greedy_seconds", result.greedy_seconds},
+                 {"seconds", result.seconds},
+                 {"out", a.out}});
+  return 0;
+}
+
+struct HybridArgs {
+  std::string candidates, out;
+  double epsilon = 0.0;
+  DynamicFlags flags;
+  bool uncovered_only = false;
+  bool quiet = false;
+};
+
+int run_hybrid(const HybridArgs& a) {
+  check_epsilons({a.epsilon}, "--epsilon");
+  check_output_path(a.out, "--out");
+  DynamicInput in = load_dynamic_input(a.candidates, a.flags, a.quiet);
+  HybridSetOptions options;
+  options.dynamic = in.options;
+  options.dynamic.epsilon_m = a.epsilon;
+  options.fixed_uncovered_only = a.uncovered_only;
+  const HybridSetResult result = build_hybrid_set(in.candidates, in.speeds, in.profiles, options);
+  write_dynamic_set(a.out, result.set);
+  const std::size_t n = in.candidates.size();
+  // Every candidate is covered by a chosen profile or, failing that, by the fixed cover
+  // of the leftovers: the count below is (covered by profiles) + (leftovers).
+  const std::size_t covered = result.dynamic.n_covered + (n - result.dynamic.n_covered);
+  std::cerr << "hybrid set: " << result.set.profiles.size() << " profiles + " << result.set.fixed.size()
+            << " fixed = " << result.set.size() << " at " << a.epsilon << " m\n";
+  print_summary({{"k", result.set.size()},
+                 {"k_dynamic", result.set.profiles.size()},
+                 {"k_fixed", result.set.fixed.size()},
+                 {"n_profiles_grid", result.dynamic.n_profiles},
+                 {"n_candidates", n},
+                 {"coverage_dynamic", static_cast<double>(result.dynamic.n_covered) / static_cast<double>(n)},
+                 {"coverage", static_cast<double>(covered) / static_cast<double>(n)},
+                 {"epsilon", a.epsilon},
+                 {"dynamic_seconds", result.dynamic.seconds},
+                 {"fixed_seconds", result.fixed_seconds},
+                 {"seconds", result.seconds},
+                 {"out", a.out}});
+  return 0;
+}
+
+struct ExpandArgs {
+  std::string set, out;
+  double speed = 0.0, accel = 0.0, yaw_rate = 0.0;
+};
+
+int run_expand(const ExpandArgs& a) {
+  if (!std::isfinite(a.speed) || a.speed < 0.0) {
+    throw InputError("--speed: " + std::to_string(a.speed) + " must be a finite speed >= 0 m/s");
+  }
+  if (!std::isfinite(a.accel)) throw InputError("--accel: must be finite");
+  if (!std::isfinite(a.yaw_rate)) throw InputError("--yaw-rate: must be finite");
+  check_output_path(a.out, "--out");
+  const auto start = std::chrono::steady_clock::now();
+  const DynamicSet set = read_dynamic_set(a.set);
+  const TrajectorySet expanded = set.materialise(a.speed);
+  write_trajectory_set_npy(a.out, expanded);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  print_summary({{"k", expanded.size()},
+                 {"k_dynamic", set.profiles.size()},
+                 {"k_fixed", set.fixed.size()},
+                 {"horizon", expanded.horizon()},
+                 {"kind", set.hybrid ? "hybrid" : "dynamic"},
+                 {"speed", a.speed},
+                 // The profiles are the controls over the horizon: of the present state
+                 // only the speed enters the bicycle model (accel and yaw rate are echoed).
+                 {"state_used", {"speed"}},
+                 {"accel", a.accel},
+                 {"yaw_rate", a.yaw_rate},
+                 {"seconds", seconds},
+                 {"out", a.out}});
+  return 0;
+}
+
+struct CurveArgs {
+  std::string candidates, out, png;
+  std::vector<double> epsilons;
+  DynamicFlags flags;
+  bool quiet = false;
+};
+
+void write_curve_png(const std::string& path, const json& summary, std::size_t n_candidates) {
+  std::vector<viz::LineSeries> series;
+  const std::vector<double> eps = summary.at("epsilon").get<std::vector<double>>();
+  series.push_back({"fixed", eps, summary.at("fixed").get<std::vector<double>>(), std::nullopt, true, false});
+  if (summary.contains("hybrid")) {
+    series.push_back({"hybrid (dynamic + fixed)", eps, summary.at("hybrid").get<std::vector<double>>(),
+                      std::nullopt, true, false});
+    series.push_back({"  of which dynamic", eps, summary.at("hybrid_dynamic").get<std::vector<double>>(),
+                      std::nullopt, true, true});
+  }
+  viz::LinePlotOptions options;
+  options.title = "Trajectories needed for 100% coverage of " + std::to_string(n_candidates) + " candidates";
+  options.x_label = "epsilon, max point-wise L2 distance (m)";
+  options.y_label = "number of trajectories";
+  viz::draw_line_plot(series, options).save_png(path);
+}
 
 int run_curve(const CurveArgs& a) {
   check_epsilons(a.epsilons, "--epsilons");
   if (!a.out.empty()) check_output_path(a.out, "--out");
-  const TrajectorySet candidates = read_trajectory_set(a.candidates);
-  if (candidates.empty()) throw InputError(located(a.candidates, "holds no trajectories"));
-  const std::vector<CurvePoint> curve = fixed_cover_curve(candidates, a.epsilons, !a.quiet);
-  json sizes = json::array(), seconds = json::array();
-  for (const CurvePoint& p : curve) {
-    sizes.push_back(p.set_size);
-    seconds.push_back(p.seconds);
-    std::cerr << "epsilon " << p.epsilon_m << " m: " << p.set_size << " trajectories\n";
+  if (!a.png.empty()) check_output_path(a.png, "--png");
+  json summary;
+  if (a.flags.states.empty()) {
+    const TrajectorySet candidates = read_trajectory_set(a.candidates);
+    if (candidates.empty()) throw InputError(located(a.candidates, "holds no trajectories"));
+    const std::vector<CurvePoint> curve = fixed_cover_curve(candidates, a.epsilons, !a.quiet);
+    json sizes = json::array(), seconds = json::array();
+    for (const CurvePoint& p : curve) {
+      sizes.push_back(p.set_size);
+      seconds.push_back(p.seconds);
+      std::cerr << "epsilon " << p.epsilon_m << " m: " << p.set_size << " trajectories\n";
+    }
+    summary = {{"epsilon", a.epsilons},
+               {"fixed", sizes},
+               {"seconds", seconds},
+               {"n_candidates", candidates.size()}};
+  } else {
+    const DynamicInput in = load_dynamic_input(a.candidates, a.flags, a.quiet);
+    HybridSetOptions options;
+    options.dynamic = in.options;
+    const std::vector<HybridCurvePoint> curve =
+        hybrid_cover_curve(in.candidates, in.speeds, in.profiles, a.epsilons, options);
+    json fixed = json::array(), seconds = json::array(), hybrid = json::array(), dyn = json::array(),
+         hyb_fixed = json::array(), dyn_cov = json::array(), hyb_seconds = json::array();
+    for (const HybridCurvePoint& p : curve) {
+      fixed.push_back(p.fixed_size);
+      seconds.push_back(p.fixed_seconds);
+      hybrid.push_back(p.hybrid_size);
+      dyn.push_back(p.hybrid_dynamic);
+      hyb_fixed.push_back(p.hybrid_fixed);
+      dyn_cov.push_back(p.dynamic_coverage);
+      hyb_seconds.push_back(p.hybrid_seconds);
+      std::cerr << "epsilon " << p.epsilon_m << " m: fixed " << p.fixed_size << ", hybrid "
+                << p.hybrid_size << " = " << p.hybrid_fixed << " fixed : " << p.hybrid_dynamic
+                << " dynamic\n";
+    }
+    summary = {{"epsilon", a.epsilons},
+               {"fixed", fixed},
+               {"seconds", seconds},
+               {"hybrid", hybrid},
+               {"hybrid_dynamic", dyn},
+               {"hybrid_fixed", hyb_fixed},
+               {"dynamic_coverage", dyn_cov},
+               {"hybrid_seconds", hyb_seconds},
+               {"n_profiles_grid", in.profiles.size()},
+               {"n_candidates", in.candidates.size()}};
   }
-  const json summary = {{"epsilon", a.epsilons},
-                        {"fixed", sizes},
-                        {"seconds", seconds},
-                        {"n_candidates", candidates.size()}};
+  if (!a.png.empty()) write_curve_png(a.png, summary, summary.at("n_candidates").get<std::size_t>());
   if (!a.out.empty()) io::write_text_atomic(a.out, summary.dump(2) + "\n");
+  print_summary(summary);
+  return 0;
+}
+
+struct PlotArgs {
+  std::string set, out, title;
+  double speed = -1.0;
+  int width = 640, height = 720;
+};
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+int run_plot(const PlotArgs& a) {
+  check_output_path(a.out, "--out");
+  viz::TrajectoryPictureOptions options;
+  options.width_px = a.width;
+  options.height_px = a.height;
+  if (const std::string p = options.validate(); !p.empty()) throw InputError("--width/--height: " + p);
+  json summary = {{"out", a.out}, {"set", a.set}};
+  TrajectorySet dynamic_part, fixed_part;
+  std::vector<viz::TrajectoryGroup> groups;
+  std::string title = a.title;
+  if (ends_with(a.set, ".json")) {
+    if (!(a.speed >= 0.0) || !std::isfinite(a.speed)) {
+      throw InputError("--speed: a dynamic or hybrid set needs the agent's speed (>= 0 m/s) to be drawn");
+    }
+    const DynamicSet set = read_dynamic_set(a.set);
+    const TrajectorySet all = set.materialise(a.speed);
+    std::vector<std::size_t> dyn(set.profiles.size()), fix(set.fixed.size());
+    for (std::size_t i = 0; i < dyn.size(); ++i) dyn[i] = i;
+    for (std::size_t i = 0; i < fix.size(); ++i) fix[i] = dyn.size() + i;
+    dynamic_part = all.subset(dyn);
+    fixed_part = all.subset(fix);
+    groups.push_back({&dynamic_part, "dynamic (" + std::to_string(dyn.size()) + ")", viz::colors::kBlue, 1.0, 0.6, false});
+    if (!fix.empty()) {
+      groups.push_back({&fixed_part, "fixed (" + std::to_string(fix.size()) + ")", viz::colors::kOrange, 1.0, 0.6, false});
+    }
+    if (title.empty()) {
+      char speed[32];
+      std::snprintf(speed, sizeof speed, "%.1f", a.speed);
+      title = std::string(set.hybrid ? "hybrid" : "dynamic") + " set, " + std::to_string(set.size()) +
+              " trajectories at " + speed + " m/s";
+    }
+    summary["k"] = set.size();
+    summary["speed"] = a.speed;
+  } else {
+    dynamic_part = read_trajectory_set(a.set);
+    if (dynamic_part.empty()) throw InputError(located(a.set, "holds no trajectories"));
+    groups.push_back({&dynamic_part, "", std::nullopt, 1.0, 0.7, false});
+    if (title.empty()) title = "fixed set, " + std::to_string(dynamic_part.size()) + " trajectories";
+    summary["k"] = dynamic_part.size();
+  }
+  options.title = title;
+  viz::draw_trajectory_sets(groups, options).save_png(a.out);
+  summary["width"] = a.width;
+  summary["height"] = a.height;
   print_summary(summary);
   return 0;
 }
@@ -242,15 +556,67 @@ void add_trajset_commands(CLI::App& app, Action& action) {
   }
   {
     auto args = std::make_shared<CurveArgs>();
-    CLI::App* c = trajset->add_subcommand("curve", "Set size versus epsilon (fixed sets)");
+    CLI::App* c = trajset->add_subcommand(
+        "curve", "Set size versus epsilon: fixed, and with --states hybrid (paper Fig. 5)");
     c->add_option("--candidates", args->candidates, "Candidate trajectories (.npy | .pkl)")
         ->required();
     c->add_option("--epsilons", args->epsilons, "Tolerances in m, comma separated")
         ->required()
         ->delimiter(',');
     c->add_option("--out", args->out, "Curve JSON");
+    c->add_option("--png", args->png, "Plot of the curve (PNG)");
+    add_dynamic_flags(c, args->flags, /*states_required=*/false);
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_curve(*args); }; });
+  }
+  {
+    auto args = std::make_shared<DynamicArgs>();
+    CLI::App* c = trajset->add_subcommand(
+        "dynamic", "Dynamic set: control profiles pruned by greedy cover (paper §3.3)");
+    c->add_option("--candidates", args->candidates, "Candidate trajectories [N, T, 2] (.npy | .pkl)")
+        ->required();
+    c->add_option("--epsilon", args->epsilon, "Tolerance of the max point-wise L2 distance, m")
+        ->required();
+    add_dynamic_flags(c, args->flags, /*states_required=*/true);
+    c->add_option("--out", args->out, "Output set (JSON: profiles and model)")->required();
+    c->add_flag("--quiet", args->quiet, "No progress on stderr");
+    c->callback([&action, args] { action = [args] { return run_dynamic(*args); }; });
+  }
+  {
+    auto args = std::make_shared<HybridArgs>();
+    CLI::App* c = trajset->add_subcommand(
+        "hybrid", "Hybrid set: dynamic profiles plus a fixed cover of what they miss");
+    c->add_option("--candidates", args->candidates, "Candidate trajectories [N, T, 2] (.npy | .pkl)")
+        ->required();
+    c->add_option("--epsilon", args->epsilon, "Tolerance of the max point-wise L2 distance, m")
+        ->required();
+    add_dynamic_flags(c, args->flags, /*states_required=*/true);
+    c->add_flag("--uncovered-only", args->uncovered_only, "Fixed part: pick only uncovered candidates");
+    c->add_option("--out", args->out, "Output set (JSON: profiles, model, fixed part)")->required();
+    c->add_flag("--quiet", args->quiet, "No progress on stderr");
+    c->callback([&action, args] { action = [args] { return run_hybrid(*args); }; });
+  }
+  {
+    auto args = std::make_shared<ExpandArgs>();
+    CLI::App* c = trajset->add_subcommand(
+        "expand", "Materialise a dynamic or hybrid set for an agent state as [K, T, 2] .npy");
+    c->add_option("--set", args->set, "Dynamic or hybrid set (JSON)")->required();
+    c->add_option("--speed", args->speed, "Agent speed, m/s")->required();
+    c->add_option("--accel", args->accel, "Longitudinal acceleration, m/s^2 (not used by the model)");
+    c->add_option("--yaw-rate", args->yaw_rate, "Yaw rate, rad/s (not used by the model)");
+    c->add_option("--out", args->out, "Output set [K, T, 2] float32 .npy")->required();
+    c->callback([&action, args] { action = [args] { return run_expand(*args); }; });
+  }
+  {
+    auto args = std::make_shared<PlotArgs>();
+    CLI::App* c = trajset->add_subcommand("plot", "Picture of a trajectory set in the agent frame (PNG)");
+    c->add_option("--set", args->set, "Trajectory set (.npy | .pkl | dynamic/hybrid .json)")->required();
+    c->add_option("--speed", args->speed, "Agent speed, m/s (needed for a .json set)");
+    c->add_option("--title", args->title, "Title (default: kind and size)");
+    c->add_option("--width", args->width, "Width, px")->capture_default_str();
+    c->add_option("--height", args->height, "Height, px")->capture_default_str();
+    c->add_option("--out", args->out, "Output PNG")->required();
+    c->callback([&action, args] { action = [args] { return run_plot(*args); }; });
   }
 }
 
