@@ -127,3 +127,31 @@ TEST_F(EvalCli, BadInputsFailWithClearErrors) {
 
 }  // namespace
 }  // namespace covernet
+
+namespace covernet::eval {
+namespace {
+
+// A synthetic world's map is none of the devkit's four: OffRoadRate takes the map's
+// extent from its expansion file's canvas_edge, as the devkit's hard-coded extents equal
+// the real files' canvas_edge.
+TEST(EvalCliSynth, EvaluatesOffRoadOnASyntheticWorld) {
+  const auto dir = covernet::testing::temp_dir("eval_synth");
+  const std::string world = (dir / "world").string();
+  auto run = [&](const std::string& args) { return covernet::testing::run_cli(args, dir.string()); };
+  ASSERT_EQ(run("synth --out " + world + " --scenes 3 --seed 5 --quiet").exit_code, 0);
+  const auto p = run("predict --dataroot " + world + " --version v1.0-synth --split val --model physics_oracle --out " +
+                     (dir / "p.json").string() + " --quiet");
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const auto e = run("evaluate --dataroot " + world + " --version v1.0-synth --predictions " +
+                     (dir / "p.json").string() + " --out " + (dir / "m.json").string());
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const auto m = nlohmann::json::parse(e.last_line());
+  const double off_road = m.at("devkit").at("OffRoadRate").at("RowMean").at(0).get<double>();
+  EXPECT_GE(off_road, 0.0);
+  EXPECT_LT(off_road, 1.0);  // the oracle's modes mostly stay on the synthetic roads
+  EXPECT_GT(m.at("n").get<int>(), 0);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace covernet::eval

@@ -72,14 +72,20 @@ int run_predict(const PredictArgs& a) {
 }
 
 // The devkit's drivable area of a map from its expansion file's drivable_area polygons,
-// in the devkit's drawing order.
+// in the devkit's drawing order. The devkit hard-codes the extent of the four nuScenes
+// maps (equal to their files' canvas_edge); any other map (a synthetic world) uses its
+// own file's canvas_edge, the same rule.
 std::unique_ptr<eval::PolygonDrivableArea> load_drivable_area(const std::string& dataroot, const std::string& map) {
-  const auto extent = eval::devkit_map_extent(map);
-  if (!extent) {
-    throw InputError("map '" + map + "': not one of the four nuScenes maps the devkit's OffRoadRate knows " +
-                     "(use --no-off-road)");
-  }
   const auto expansion = ns::MapExpansion::load(dataroot, map);
+  auto extent = eval::devkit_map_extent(map);
+  if (!extent) {
+    const auto [width_m, height_m] = expansion.canvas_edge_m();
+    if (!(width_m > 0.0) || !(height_m > 0.0)) {
+      throw InputError("map '" + map + "': not one of the four nuScenes maps and its expansion file has no " +
+                       "positive canvas_edge to take the extent from (use --no-off-road)");
+    }
+    extent = eval::MapExtent{width_m, height_m};
+  }
   std::vector<eval::DrivablePolygon> polygons;
   for (const auto& e : expansion.elements(ns::MapLayer::kDrivableArea)) {
     for (std::uint32_t i : e.polygons) {
