@@ -194,7 +194,8 @@ template <typename Stored, typename T>
 std::vector<T> convert(const RawArray& raw, const std::string& file) {
   const std::size_t n = element_count(raw.header.shape);
   std::vector<Stored> stored(n);
-  std::memcpy(stored.data(), raw.bytes.data() + raw.offset, n * sizeof(Stored));
+  // memcpy of zero bytes from or to a null pointer is still undefined (UBSan says so).
+  if (n > 0) std::memcpy(stored.data(), raw.bytes.data() + raw.offset, n * sizeof(Stored));
   if constexpr (std::is_same_v<Stored, T>) {
     return stored;
   } else {
