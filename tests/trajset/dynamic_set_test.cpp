@@ -12,6 +12,7 @@
 #include "covernet/trajset/candidate_sampler.hpp"
 #include "covernet/trajset/control_profiles.hpp"
 #include "covernet/trajset/distance.hpp"
+#include "dynamic_test_sets.hpp"
 
 namespace covernet::trajset {
 namespace {
@@ -146,25 +147,9 @@ TEST(DynamicSet, GreedyPicksMostUncoveredTiesToLowestIndex) {
   EXPECT_EQ(greedy_profile_cover(hand_relation(), options).chosen.size(), 1u);
 }
 
-struct Sampled {
-  TrajectorySet futures;
-  std::vector<float> speeds;
-};
-
-Sampled sampled(std::size_t n, std::uint64_t seed) {
-  CandidateSamplerOptions options;
-  options.count = n;
-  options.seed = seed;
-  SampledCandidates s = sample_candidates(options);
-  return {std::move(s.futures), speeds_from_states(s.states, n, "states")};
-}
-
-std::vector<ControlProfile> small_grid() {
-  ControlGridOptions grid;
-  grid.lateral_accel_mps2 = {-4.0, 4.0, 0.5};
-  grid.longitudinal_accel_mps2 = {-4.0, 3.0, 0.5};
-  return make_control_profiles(grid);
-}
+using Sampled = testing::SampledWithSpeeds;
+Sampled sampled(std::size_t n, std::uint64_t seed) { return testing::sampled_with_speeds(n, seed); }
+using testing::small_grid;
 
 TEST(DynamicSet, RelationMatchesMaterialisationPairByPair) {
   const Sampled c = sampled(200, 11);

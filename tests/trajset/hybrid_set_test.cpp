@@ -8,30 +8,15 @@
 #include "covernet/trajset/candidate_sampler.hpp"
 #include "covernet/trajset/control_profiles.hpp"
 #include "covernet/trajset/distance.hpp"
+#include "dynamic_test_sets.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
 
 namespace covernet::trajset {
 namespace {
 
-struct Sampled {
-  TrajectorySet futures;
-  std::vector<float> speeds;
-};
-
-Sampled sampled(std::size_t n, std::uint64_t seed) {
-  CandidateSamplerOptions options;
-  options.count = n;
-  options.seed = seed;
-  SampledCandidates s = sample_candidates(options);
-  return {std::move(s.futures), speeds_from_states(s.states, n, "states")};
-}
-
-std::vector<ControlProfile> small_grid() {
-  ControlGridOptions grid;
-  grid.lateral_accel_mps2 = {-4.0, 4.0, 0.5};
-  grid.longitudinal_accel_mps2 = {-4.0, 3.0, 0.5};
-  return make_control_profiles(grid);
-}
+using Sampled = testing::SampledWithSpeeds;
+Sampled sampled(std::size_t n, std::uint64_t seed) { return testing::sampled_with_speeds(n, seed); }
+using testing::small_grid;
 
 HybridSetOptions options_at(double eps) {
   HybridSetOptions options;
