@@ -4,7 +4,7 @@
 
 #include <set>
 
-#include "covernet/synth/random.hpp"
+#include "covernet/core/random.hpp"
 
 namespace covernet::synth {
 namespace {

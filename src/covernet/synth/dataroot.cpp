@@ -14,7 +14,7 @@
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/synth/map_expansion.hpp"
 #include "covernet/synth/overview_png.hpp"
-#include "covernet/synth/random.hpp"
+#include "covernet/core/random.hpp"
 #include "covernet/synth/token.hpp"
 
 namespace covernet::synth {

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "covernet/synth/random.hpp"
+#include "covernet/core/random.hpp"
 
 namespace covernet::synth {
 

@@ -1,6 +1,6 @@
 #include "covernet/synth/token.hpp"
 
-#include "covernet/synth/random.hpp"
+#include "covernet/core/random.hpp"
 
 namespace covernet::synth {
 

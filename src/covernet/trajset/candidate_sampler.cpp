@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "covernet/core/random.hpp"
+
 namespace covernet::trajset {
 
 std::string CandidateSamplerOptions::validate() const {
@@ -16,24 +18,6 @@ std::string CandidateSamplerOptions::validate() const {
 }
 
 namespace {
-
-// Own distributions: the standard library's are not specified bit for bit.
-class Random {
- public:
-  explicit Random(std::uint64_t seed) : engine_(seed) {}
-  double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  double normal(double mean, double sd) {
-    // Box-Muller; u1 in (0, 1].
-    const double u1 = 1.0 - uniform();
-    const double u2 = uniform();
-    return mean + sd * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-  }
-  bool chance(double p) { return uniform() < p; }
-
- private:
-  std::mt19937_64 engine_;
-};
 
 enum class Manoeuvre { kKeepLane, kCurve, kTurnLeft, kTurnRight, kLaneChange, kStop, kStart };
 

@@ -1,14 +1,14 @@
 #pragma once
-// The synthetic world's random numbers: mt19937_64 (specified bit for bit by the C++
+// Deterministic random numbers (the synthetic world, the candidate sampler): mt19937_64 (specified bit for bit by the C++
 // standard) with our own distributions, since the standard library's distributions are
-// not specified and differ between implementations. Same seed -> same world everywhere.
+// not specified and differ between implementations. Same seed -> same output everywhere.
 
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <random>
 
-namespace covernet::synth {
+namespace covernet {
 
 class Random {
  public:
@@ -46,4 +46,4 @@ constexpr std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t domain, st
   return mix64(mix64(seed ^ mix64(domain)) + index);
 }
 
-}  // namespace covernet::synth
+}  // namespace covernet
