@@ -38,7 +38,17 @@ include(cmake/covernet.cmake)
 # Modules, each a library covernet_<module> (src/covernet/<module>/CMakeLists.txt) with
 # its tests in tests/<module>/. model/ and train/ (libtorch) are added only when Torch
 # is found, so that everything else always builds and tests.
-set(COVERNET_MODULES core io geometry trajset data predict eval raster synth viz cli)
+# Torch: Debian's libtorch-dev (CPU). Without it the learned models, training and the
+# experiment's learned stages are left out and everything else still builds and tests.
+find_package(Torch QUIET)
+set(COVERNET_MODULES core io geometry trajset data predict eval raster synth viz)
+if(Torch_FOUND)
+  message(STATUS "covernet: libtorch ${Torch_VERSION} found: building model/ and train/")
+  list(APPEND COVERNET_MODULES model train)
+else()
+  message(STATUS "covernet: libtorch not found: model/ and train/ are left out")
+endif()
+list(APPEND COVERNET_MODULES experiment cli)
 foreach(module IN LISTS COVERNET_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/covernet/${module}/CMakeLists.txt)
     add_subdirectory(src/covernet/${module})

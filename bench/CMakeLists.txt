@@ -6,3 +6,17 @@ target_compile_definitions(trajset_bench PRIVATE
 add_executable(nuscenes_bench nuscenes_bench.cpp)
 target_link_libraries(nuscenes_bench PRIVATE covernet::data)
 target_compile_definitions(nuscenes_bench PRIVATE COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}")
+
+# Benchmarks of optional modules, built when their module is.
+if(TARGET covernet_raster AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/raster_bench.cpp)
+  add_executable(raster_bench raster_bench.cpp)
+  target_link_libraries(raster_bench PRIVATE covernet::raster covernet::data)
+  target_compile_definitions(raster_bench PRIVATE
+    COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+if(TARGET covernet_train AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/train_bench.cpp)
+  add_executable(train_bench train_bench.cpp)
+  target_link_libraries(train_bench PRIVATE covernet::train covernet::model)
+  target_compile_definitions(train_bench PRIVATE
+    COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

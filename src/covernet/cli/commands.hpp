@@ -23,4 +23,13 @@ void add_nuscenes_commands(CLI::App& app, Action& action);
 // (submission JSON -> METRICS.json).
 void add_predict_commands(CLI::App& app, Action& action);
 
+// `covernet raster`: input rasters (single token or a whole split), raster/.
+void add_raster_commands(CLI::App& app, Action& action);
+
+// `covernet train` (libtorch; only when built with it).
+void add_train_commands(CLI::App& app, Action& action);
+
+// `covernet experiment`: the paper's study end to end.
+void add_experiment_commands(CLI::App& app, Action& action);
+
 }  // namespace covernet::cli

@@ -15,6 +15,15 @@ int main(int argc, char** argv) {
   covernet::cli::add_synth_commands(app, action);
   covernet::cli::add_nuscenes_commands(app, action);
   covernet::cli::add_predict_commands(app, action);
+#ifdef COVERNET_CLI_RASTER
+  covernet::cli::add_raster_commands(app, action);
+#endif
+#ifdef COVERNET_CLI_TRAIN
+  covernet::cli::add_train_commands(app, action);
+#endif
+#ifdef COVERNET_CLI_EXPERIMENT
+  covernet::cli::add_experiment_commands(app, action);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,1 +1,1 @@
-covernet_library(core SOURCES progress.cpp)
+covernet_library(core SOURCES progress.cpp safe_name.cpp)

@@ -1,0 +1,72 @@
+#pragma once
+// The CoverNet input raster (paper §3.1, Fig. 2): a bird's-eye RGB image in the agent
+// frame — the target agent at row 400, column 250 of a 500x500 image at 0.1 m/px,
+// heading up — with the map layers of the devkit's StaticLayerRasterizer and the agents
+// of its AgentBoxesWithFadedHistory, combined as its Rasterizer does.
+//
+// Two paths: the fast one draws straight into the agent frame (the training default);
+// `devkit_parity` repeats the devkit's intermediate steps (its larger canvas, the
+// rotation of the agent layer) where pixel parity with the devkit needs them.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "covernet/data/nuscenes/tables.hpp"
+
+namespace covernet::raster {
+
+// How history fades with age: `kValue` lowers the HSV value (the devkit), `kSaturation`
+// lowers the saturation (the paper's text).
+enum class FadeMode { kValue, kSaturation };
+std::optional<FadeMode> parse_fade_mode(std::string_view text);  // "value" | "saturation"
+std::string_view fade_mode_name(FadeMode mode);
+
+struct RasterParams {
+  double resolution_m = 0.1;  // metres per pixel
+  double meters_ahead = 40.0, meters_behind = 10.0;
+  double meters_left = 25.0, meters_right = 25.0;
+  double history_s = 1.0;  // seconds of faded history (devkit default)
+  FadeMode fade = FadeMode::kSaturation;
+  bool devkit_parity = false;
+
+  int rows() const;  // (ahead + behind) / resolution: 500 at the defaults
+  int cols() const;  // (left + right) / resolution: 500 at the defaults
+  std::string validate() const;  // empty when usable, else what is wrong
+};
+
+// An 8-bit RGB image, row-major, rgb.size() == rows * cols * 3.
+struct Image {
+  int rows = 0, cols = 0;
+  std::vector<std::uint8_t> rgb;
+};
+
+class Rasterizer {
+ public:
+  // Maps are read from tables.dataroot()/maps/expansion/<map>.json when first needed
+  // and indexed once. `tables` must outlive the rasterizer.
+  Rasterizer(const data::nuscenes::Tables& tables, RasterParams params);
+  ~Rasterizer();
+  Rasterizer(Rasterizer&&) noexcept;
+  Rasterizer& operator=(Rasterizer&&) noexcept;
+
+  const RasterParams& params() const { return params_; }
+
+  // The raster of agent token "<instance>_<sample>". Thread-safe. Throws InputError for an
+  // unknown token or an unreadable map.
+  Image render(const std::string& agent_token) const;
+  // The same into a caller's buffer of params().rows() * cols() * 3 bytes (no allocation
+  // on the hot path of a training loader).
+  void render_into(const std::string& agent_token, std::span<std::uint8_t> rgb) const;
+
+ private:
+  struct Impl;
+  RasterParams params_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace covernet::raster
