@@ -28,8 +28,13 @@ struct ModelConfig {
   double regression_weight = 1.0; // alpha of MTP / MultiPath
   double mtp_angle_threshold_deg = 5.0;
   int horizon_points = 12;
+
+  // Empty when valid, else what is wrong, naming the field and its value.
+  std::string validate() const;
 };
 
+// Strict: unknown keys, wrong types and invalid values are InputErrors naming
+// `where`.field. Missing keys keep the defaults above. Paths are taken as written.
 ModelConfig parse_model_config(const nlohmann::json& j, const std::string& where);
 nlohmann::json to_json(const ModelConfig& config);
 
@@ -50,6 +55,9 @@ class TrajectoryModelImpl : public torch::nn::Module {
   virtual const ModelConfig& config() const = 0;
 };
 
+// Builds the model of config.kind (models.hpp says what each is), reading its set or
+// anchors from config.trajectory_set and, when set, the backbone's ImageNet weights from
+// config.backbone_weights. InputError for an invalid config or unreadable file.
 std::shared_ptr<TrajectoryModelImpl> make_model(const ModelConfig& config);
 
 }  // namespace covernet::model

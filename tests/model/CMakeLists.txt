@@ -1,0 +1,4 @@
+covernet_test(model
+  SOURCES state_dict_test.cpp backbone_test.cpp model_inputs_test.cpp matching_test.cpp trajectory_model_test.cpp
+  DEPS covernet::model)
+target_include_directories(model_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
