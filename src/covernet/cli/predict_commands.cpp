@@ -21,6 +21,9 @@
 #include "covernet/eval/polygon_drivable_area.hpp"
 #include "covernet/predict/physics.hpp"
 #include "covernet/predict/submission.hpp"
+#ifdef COVERNET_CLI_TRAIN
+#include "covernet/train/train.hpp"
+#endif
 
 namespace covernet::cli {
 
@@ -31,6 +34,7 @@ using nlohmann::json;
 
 struct PredictArgs {
   std::string dataroot, version = "v1.0-mini", split, model, out;
+  int top = 25;  // learned models: modes kept per prediction
   bool quiet = false;
 };
 
@@ -45,20 +49,46 @@ ns::Tables load_tables(const std::string& dataroot, const std::string& version, 
   return ns::Tables::load(dataroot, version, options);
 }
 
+// --model names a learned checkpoint (RUN_DIR/best.pt) rather than a baseline.
+bool is_checkpoint(const std::string& model) {
+  std::error_code ec;
+  return std::filesystem::path(model).extension() == ".pt" || std::filesystem::is_regular_file(model, ec);
+}
+
 int run_predict(const PredictArgs& a) {
   check_output_path(a.out, "--out");
-  const auto predictor = predict::make_physics_predictor(a.model);
+  const bool learned = is_checkpoint(a.model);
+#ifndef COVERNET_CLI_TRAIN
+  if (learned) {
+    throw InputError("--model " + a.model + ": a learned checkpoint, but this covernet was built without libtorch");
+  }
+#endif
+  if (learned && (a.top < 1 || static_cast<std::size_t>(a.top) > predict::kMaxSubmissionModes)) {
+    throw InputError("--top " + std::to_string(a.top) + ": must be in [1, 25] (the submission's limit)");
+  }
   const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<predict::Predictor> predictor;
+  if (!learned) predictor = predict::make_physics_predictor(a.model);
   const ns::Tables tables = load_tables(a.dataroot, a.version, a.quiet);
+#ifdef COVERNET_CLI_TRAIN
+  if (learned) predictor = train::load_predictor(a.model, tables, a.top);
+#endif
   const ns::PredictHelper helper(tables);
   const ns::PredictionSplit split = ns::load_prediction_split(a.dataroot, a.split);
   std::vector<predict::Prediction> predictions;
   predictions.reserve(split.tokens.size());
   {
     Progress progress("predict " + a.model, split.tokens.size(), !a.quiet);
-    for (std::size_t i = 0; i < split.tokens.size(); ++i) {
-      predictions.push_back(predictor->predict(helper.agent_sample(split.tokens[i])));
-      progress.update(i + 1);
+    // Learned models run batches (their predict_batch); the baselines one at a time.
+    const std::size_t chunk = learned ? 16 : 1;
+    std::vector<data::AgentSample> samples;
+    for (std::size_t i = 0; i < split.tokens.size(); i += chunk) {
+      samples.clear();
+      for (std::size_t j = i; j < std::min(i + chunk, split.tokens.size()); ++j) {
+        samples.push_back(helper.agent_sample(split.tokens[j]));
+      }
+      for (auto& p : predictor->predict_batch(samples)) predictions.push_back(std::move(p));
+      progress.update(predictions.size());
     }
   }
   predict::write_submission(a.out, predictions);
@@ -140,13 +170,16 @@ int run_evaluate(const EvaluateArgs& a) {
 void add_predict_commands(CLI::App& app, Action& action) {
   {
     auto args = std::make_shared<PredictArgs>();
-    CLI::App* c = app.add_subcommand("predict", "Physics baseline predictions for a split, as a submission JSON");
+    CLI::App* c = app.add_subcommand("predict", "Predictions of a baseline or a learned checkpoint for a split, as a submission JSON");
     c->add_option("--dataroot", args->dataroot, "nuScenes dataroot (holds VERSION/ and maps/)")->required();
     c->add_option("--version", args->version, "Table version folder, e.g. v1.0-mini, v1.0-trainval")
         ->capture_default_str();
     c->add_option("--split", args->split, "mini_train | mini_val | train | train_val | val | a splits.json name")
         ->required();
-    c->add_option("--model", args->model, "constant_velocity_heading | physics_oracle")->required();
+    c->add_option("--model", args->model,
+                  "constant_velocity_heading | physics_oracle | a learned checkpoint (RUN_DIR/best.pt)")
+        ->required();
+    c->add_option("--top", args->top, "Learned models: the most probable modes kept (<= 25)")->capture_default_str();
     c->add_option("--out", args->out, "Output submission JSON")->required();
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_predict(*args); }; });

@@ -43,6 +43,7 @@ struct TrainResult {
   std::filesystem::path last_checkpoint;  // RUN_DIR/last.pt
   int epochs_done = 0;
   double best_val_min_ade_5 = 0.0;
+  std::int64_t steps_done = 0;  // optimisation steps done in all (resumed runs included)
 };
 
 // Trains into run_dir (checkpoints, log.jsonl, config.json). With `resume`, continues

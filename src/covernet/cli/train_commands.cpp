@@ -1,0 +1,58 @@
+// `covernet train --config CONFIG --out RUN_DIR [--resume]`: trains a learned model
+// (CoverNet, MTP, MultiPath) from one config file into RUN_DIR; data-parallel when
+// started once per rank with RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT (as torchrun
+// sets them). Progress on stderr; the last stdout line is a JSON summary (rank 0 only).
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "covernet/cli/commands.hpp"
+#include "covernet/cli/output.hpp"
+#include "covernet/core/error.hpp"
+#include "covernet/train/distributed.hpp"
+#include "covernet/train/train.hpp"
+
+namespace covernet::cli {
+
+namespace {
+
+struct TrainArgs {
+  std::string config, out;
+  bool resume = false;
+};
+
+int run_train(const TrainArgs& a) {
+  const auto start = std::chrono::steady_clock::now();
+  const train::TrainConfig config = train::load_train_config(a.config);
+  const train::DistributedEnv env = train::DistributedEnv::from_environment();
+  const train::TrainResult r = train::train(config, a.out, a.resume);
+  if (env.is_main()) {
+    print_summary({{"command", "train"},
+                   {"config", a.config},
+                   {"out", a.out},
+                   {"model", config.model.kind},
+                   {"epochs_done", r.epochs_done},
+                   {"steps_done", r.steps_done},
+                   {"best_val_minADE_5", r.best_val_min_ade_5},
+                   {"best", r.best_checkpoint.string()},
+                   {"last", r.last_checkpoint.string()},
+                   {"world_size", env.world_size},
+                   {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}});
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_train_commands(CLI::App& app, Action& action) {
+  auto args = std::make_shared<TrainArgs>();
+  CLI::App* c = app.add_subcommand(
+      "train", "Train CoverNet / MTP / MultiPath from a config into RUN_DIR (checkpoints, log.jsonl, best.pt); "
+               "data-parallel over processes with RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT");
+  c->add_option("--config", args->config, "Training config JSON (docs/training.md)")->required();
+  c->add_option("--out", args->out, "RUN_DIR: created; refused when another run holds it")->required();
+  c->add_flag("--resume", args->resume, "Continue from RUN_DIR's last intact checkpoint (a fresh start if none)");
+  c->callback([&action, args] { action = [args] { return run_train(*args); }; });
+}
+
+}  // namespace covernet::cli

@@ -1,0 +1,124 @@
+#pragma once
+// The training data path, free of libtorch: agent samples of a split, the model's state
+// vector, the per-epoch shuffle, and a loader whose worker threads render rasters on the
+// fly and assemble whole batches ahead of the training step (a bounded queue).
+//
+// The raster source is a value (RenderFn) so that tests feed small synthetic images; the
+// trainer uses raster::Rasterizer::render_into for real data.
+
+#include <array>
+#include <condition_variable>
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <span>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "covernet/data/agent_sample.hpp"
+#include "covernet/data/nuscenes/tables.hpp"
+
+namespace covernet::train {
+
+// Draws the input raster of `sample` into `rgb`: rows * cols * 3 bytes, row-major, RGB
+// (raster::Image layout). Called from several loader threads at once: must be thread-safe.
+using RenderFn = std::function<void(const data::AgentSample& sample, std::span<std::uint8_t> rgb)>;
+
+// The model's state input per sample: data::model_input_kinematics in its field order
+// (speed m/s, acceleration m/s^2, heading change rate rad/s, then the three validity
+// flags). Never NaN: unknown quantities are 0 with flag 0.
+inline constexpr int kStateSize = 6;
+std::array<float, kStateSize> model_state(const data::AgentSample& sample);
+
+// 8-bit HWC RGB -> float32 CHW in [0, 1] (x / 255), the model's image layout.
+void rgb_to_chw(std::span<const std::uint8_t> rgb, int rows, int cols, float* chw);
+
+// One batch, ready to become tensors. Shapes: images [size, 3, rows, cols] in [0, 1];
+// state [size, kStateSize]; future [size, T, 2], agent frame, metres.
+struct Batch {
+  std::size_t index = 0;             // position in the loader's job list
+  std::vector<std::size_t> samples;  // indices into the sample list
+  std::vector<float> images, state, future;
+  int size() const { return static_cast<int>(samples.size()); }
+};
+
+struct LoaderOptions {
+  int rows = 0, cols = 0;    // raster size, pixels
+  int horizon_points = 12;   // T of every future
+  int threads = 2;           // worker threads, >= 1
+  int prefetch_batches = 4;  // most batches built ahead of the consumer, >= 1
+  std::string validate() const;
+};
+
+// What the loader measured. wait_s is how long next() blocked for a batch not yet built:
+// near zero when the loader keeps ahead of the step.
+struct LoaderStats {
+  std::uint64_t batches = 0, samples = 0;
+  double wait_s = 0.0;     // consumer time blocked in next()
+  double produce_s = 0.0;  // worker time building batches, summed over workers
+};
+
+// Builds jobs[0], jobs[1], ... (each a list of sample indices) on worker threads, at most
+// prefetch_batches ahead of the consumer, and hands them out in job order, so the batch
+// sequence does not depend on the thread count. A worker's exception (an unreadable map,
+// a bad future) is rethrown by next().
+class BatchLoader {
+ public:
+  BatchLoader(const std::vector<data::AgentSample>& samples, RenderFn render,
+              std::vector<std::vector<std::size_t>> jobs, LoaderOptions options);
+  ~BatchLoader();
+  BatchLoader(const BatchLoader&) = delete;
+  BatchLoader& operator=(const BatchLoader&) = delete;
+
+  // The next batch in job order; nullopt after the last.
+  std::optional<Batch> next();
+  LoaderStats stats() const;
+
+ private:
+  void work();
+  Batch build(std::size_t job) const;
+
+  const std::vector<data::AgentSample>& samples_;
+  RenderFn render_;
+  std::vector<std::vector<std::size_t>> jobs_;
+  LoaderOptions options_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable ready_, space_;
+  std::map<std::size_t, Batch> done_;  // built, not yet taken
+  std::size_t next_job_ = 0;           // next job a worker takes
+  std::size_t next_out_ = 0;           // next job next() returns
+  bool stop_ = false;
+  std::exception_ptr error_;
+  LoaderStats stats_;
+  std::vector<std::thread> workers_;
+};
+
+// The sample order of one epoch: a permutation of [0, n) by Fisher-Yates with
+// covernet::Random seeded from (seed, epoch), so it is the same on every platform and
+// recomputed, not stored, on resume.
+std::vector<std::size_t> epoch_order(std::size_t n, std::uint64_t seed, int epoch);
+
+// The batches of one epoch for one rank: the epoch's order cut into global batches of
+// `batch_size` (the last partial batch dropped when drop_last), each split into
+// `world_size` equal consecutive slices of which rank `rank` keeps its own.
+// batch_size must be a multiple of world_size. With shuffle false the order is 0..n-1.
+std::vector<std::vector<std::size_t>> epoch_batches(std::size_t n, int batch_size, std::uint64_t seed,
+                                                    int epoch, bool shuffle, bool drop_last,
+                                                    int rank = 0, int world_size = 1);
+
+// The agent samples of a prediction split that have a full future of `horizon_points`
+// points (finite coordinates), in split order, at most `max_samples` (0: all).
+struct SplitSamples {
+  std::vector<data::AgentSample> samples;
+  std::size_t tokens = 0;         // tokens in the split
+  std::size_t short_future = 0;   // left out: fewer than horizon_points future points
+};
+SplitSamples load_split_samples(const data::nuscenes::Tables& tables, const std::string& split,
+                                int horizon_points, std::size_t max_samples);
+
+}  // namespace covernet::train

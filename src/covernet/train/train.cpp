@@ -1,0 +1,68 @@
+// train() and load_predictor() for real data: nuScenes tables (or a synthetic dataroot),
+// the prediction split's agent samples, raster::Rasterizer, model::make_model.
+
+#include <iostream>
+
+#include "covernet/core/error.hpp"
+#include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/raster/rasterizer.hpp"
+#include "covernet/train/trainer.hpp"
+
+namespace covernet::train {
+
+namespace {
+
+RenderFn rasterizer_render(const raster::Rasterizer& rasterizer) {
+  return [&rasterizer](const data::AgentSample& sample, std::span<std::uint8_t> rgb) {
+    rasterizer.render_into(sample.token(), rgb);
+  };
+}
+
+}  // namespace
+
+TrainResult train(const TrainConfig& config, const std::filesystem::path& run_dir, bool resume) {
+  if (std::string problem = validate_train_config_with_raster(config); !problem.empty()) {
+    throw InputError("config: " + problem);
+  }
+  if (config.dataroot.empty()) throw InputError("config: field 'data.dataroot' is empty");
+  const DistributedEnv env = DistributedEnv::from_environment();
+  data::nuscenes::LoadOptions load_options;
+  load_options.show_progress = env.is_main();
+  const auto tables = data::nuscenes::Tables::load(config.dataroot, config.version, load_options);
+  const int horizon = config.model.horizon_points;
+  TrainInputs inputs;
+  {
+    SplitSamples train_split = load_split_samples(tables, config.train_split, horizon, config.max_train_samples);
+    inputs.train_samples = std::move(train_split.samples);
+    if (env.is_main()) {
+      std::cerr << "covernet train: " << inputs.train_samples.size() << " training samples of split '"
+                << config.train_split << "' (" << train_split.short_future << " of " << train_split.tokens
+                << " tokens left out: future shorter than " << horizon << " points)\n";
+    }
+  }
+  if (!config.val_split.empty()) {
+    SplitSamples val_split = load_split_samples(tables, config.val_split, horizon, config.max_val_samples);
+    inputs.val_samples = std::move(val_split.samples);
+    if (env.is_main()) {
+      std::cerr << "covernet train: " << inputs.val_samples.size() << " validation samples of split '"
+                << config.val_split << "'\n";
+    }
+  }
+  const raster::Rasterizer rasterizer(tables, config.raster);
+  inputs.render = rasterizer_render(rasterizer);
+  inputs.rows = config.raster.rows();
+  inputs.cols = config.raster.cols();
+  return train_on(config, inputs, run_dir, resume);
+}
+
+std::unique_ptr<predict::Predictor> load_predictor(const std::filesystem::path& checkpoint,
+                                                   const data::nuscenes::Tables& tables, int top) {
+  if (top < 1) throw InputError("--top = " + std::to_string(top) + ": must be >= 1");
+  LoadedModel loaded = load_checkpoint_model(checkpoint);
+  auto rasterizer = std::make_shared<raster::Rasterizer>(tables, loaded.config.raster);
+  RenderFn render = rasterizer_render(*rasterizer);
+  return make_learned_predictor(loaded.model, std::move(render), loaded.config.raster.rows(),
+                                loaded.config.raster.cols(), top, loaded.config.model.kind, rasterizer);
+}
+
+}  // namespace covernet::train

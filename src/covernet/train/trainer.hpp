@@ -1,0 +1,97 @@
+#pragma once
+// The training loop behind train(), taking its inputs as values: the samples, the raster
+// source and the model factory. train() builds them from the config (nuScenes tables,
+// raster::Rasterizer, model::make_model); tests and benchmarks pass small synthetic ones.
+//
+// RUN_DIR after (and during) a run:
+//   config.json      the config, as to_json writes it
+//   last.pt          the newest checkpoint (every checkpoint_every_steps steps and at each
+//                    epoch end); last.pt.prev the one before it
+//   best.pt          the checkpoint of the epoch with the lowest validation minADE_5
+//                    (the lowest train loss when there is no validation data)
+//   log.jsonl        one JSON object per finished epoch
+//   .lock            the flock that keeps a second run out
+// Checkpoint contents (a libtorch archive, see checkpoint.hpp for the file header):
+//   "model" (parameters and buffers), "optimizer" (its state, momentum buffers / Adam
+//   moments included), "torch_rng" (the CPU generator's state, uint8), "meta" (a JSON
+//   string: format, config, epoch, step_in_epoch, global_step, the epoch's running loss,
+//   best so far, world size).
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "covernet/data/agent_sample.hpp"
+#include "covernet/model/trajectory_model.hpp"
+#include "covernet/train/distributed.hpp"
+#include "covernet/train/loader.hpp"
+#include "covernet/train/train.hpp"
+
+namespace covernet::train {
+
+// The config's own rules (ranges, names), each message naming the field. Empty when valid.
+// validate_train_config_with_raster adds the raster's validate() and the model's input
+// size equal to the raster's.
+std::string validate_train_config(const TrainConfig& config);
+std::string validate_train_config_with_raster(const TrainConfig& config);
+
+// The learning rate of epoch `epoch` (0-based): lr times lr_drop_factor for every entry of
+// lr_drop_epochs <= epoch (a drop at E applies from the (E+1)-th epoch on, after E epochs).
+double learning_rate(const TrainConfig& config, int epoch);
+
+using ModelFactory = std::function<std::shared_ptr<model::TrajectoryModelImpl>(const model::ModelConfig&)>;
+
+struct TrainInputs {
+  std::vector<data::AgentSample> train_samples, val_samples;
+  RenderFn render;
+  int rows = 0, cols = 0;  // raster size render draws
+  ModelFactory make_model;  // empty: model::make_model
+};
+
+struct TrainHooks {
+  // Returns after this many optimisation steps of this call, as if the process had been
+  // killed there (checkpoints due at or before that step are written, nothing else); 0:
+  // never. For resume tests.
+  std::int64_t stop_after_steps = 0;
+  bool show_progress = true;
+  // Prefetch depth of the loader, batches.
+  int prefetch_batches = 4;
+  // The process group; empty: DistributedEnv::from_environment().
+  std::optional<DistributedEnv> distributed;
+  // Called with the model as it is when train_on returns (every rank), e.g. to compare
+  // the weights of ranks or of runs.
+  std::function<void(const model::TrajectoryModelImpl&)> on_return;
+};
+
+TrainResult train_on(const TrainConfig& config, const TrainInputs& inputs, const std::filesystem::path& run_dir,
+                     bool resume, const TrainHooks& hooks = {});
+
+// A checkpoint read back: the meta JSON and the model's weights loaded into a model made
+// by `make_model` (empty: model::make_model) from the checkpoint's own config.
+struct LoadedModel {
+  nlohmann::json meta;
+  TrainConfig config;
+  std::shared_ptr<model::TrajectoryModelImpl> model;
+};
+LoadedModel load_checkpoint_model(const std::filesystem::path& checkpoint, const ModelFactory& make_model = {});
+
+// A model's parameters and buffers flattened in registration order (for equality checks
+// between runs).
+std::vector<torch::Tensor> model_state_tensors(const torch::nn::Module& model);
+
+// The learned Predictor: renders each sample with `render`, runs `model` in eval mode
+// without gradients, orders the modes by probability (predict::modes_by_probability),
+// keeps the `top` most probable with probabilities renormalised to sum to 1, and converts
+// them from the agent frame to the global frame (geometry::AgentFrame of the sample).
+// `keep_alive` is held for the predictor's lifetime (the rasterizer render refers to).
+std::unique_ptr<predict::Predictor> make_learned_predictor(std::shared_ptr<model::TrajectoryModelImpl> model,
+                                                           RenderFn render, int rows, int cols, int top,
+                                                           std::string name, std::shared_ptr<void> keep_alive = {});
+
+}  // namespace covernet::train

@@ -1,0 +1,118 @@
+#include <gtest/gtest.h>
+
+#include "covernet/core/error.hpp"
+#include "covernet/io/atomic_file.hpp"
+#include "covernet/train/train.hpp"
+#include "covernet/train/trainer.hpp"
+#include "../support/test_paths.hpp"
+
+namespace covernet::train {
+namespace {
+
+using nlohmann::json;
+
+std::string error_of(const json& j) {
+  try {
+    parse_train_config(j, "cfg.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The smallest config: a model and a dataroot; the raster defaults (500 x 500) match the
+// model's default input size.
+json minimal() {
+  return {{"model", {{"kind", "mtp"}, {"num_modes", 3}}}, {"data", {{"dataroot", "/data/nuscenes"}}}};
+}
+
+TEST(TrainConfig, DefaultsAreThePapersRecipe) {
+  const TrainConfig c = parse_train_config(minimal(), "cfg.json");
+  EXPECT_EQ(c.dataroot, "/data/nuscenes");
+  EXPECT_EQ(c.version, "v1.0-trainval");
+  EXPECT_EQ(c.train_split, "train");
+  EXPECT_EQ(c.val_split, "val");
+  EXPECT_EQ(c.optimizer, "sgd");
+  EXPECT_DOUBLE_EQ(c.lr, 1e-4);
+  EXPECT_DOUBLE_EQ(c.momentum, 0.9);
+  EXPECT_DOUBLE_EQ(c.weight_decay, 5e-4);
+  EXPECT_EQ(c.batch_size, 64);
+  EXPECT_EQ(c.epochs, 20);
+  EXPECT_TRUE(c.lr_drop_epochs.empty());
+  EXPECT_EQ(c.raster.rows(), 500);
+  EXPECT_EQ(c.model.kind, "mtp");
+  EXPECT_EQ(c.model.num_modes, 3);
+}
+
+TEST(TrainConfig, RoundTripsThroughJson) {
+  json j = minimal();
+  j["model"]["input_rows"] = 100;
+  j["model"]["input_cols"] = 60;
+  j["raster"] = {{"resolution_m", 0.5}, {"meters_ahead", 40}, {"meters_behind", 10}, {"meters_left", 15},
+                 {"meters_right", 15}, {"fade", "value"}, {"history_s", 2.0}};
+  j["optimiser"] = {{"name", "adam"}, {"lr", 3e-4}, {"weight_decay", 0.0}};
+  j["schedule"] = {{"lr_drop_epochs", {10, 15}}, {"lr_drop_factor", 0.2}};
+  j["batch_size"] = 16;
+  j["epochs"] = 25;
+  j["seed"] = 42;
+  j["threads"] = 2;
+  j["loader_threads"] = 3;
+  j["checkpoint_every_steps"] = 500;
+  j["data"]["max_train_samples"] = 100;
+  const TrainConfig c = parse_train_config(j, "cfg.json");
+  EXPECT_EQ(c.optimizer, "adam");
+  EXPECT_DOUBLE_EQ(c.lr, 3e-4);
+  EXPECT_EQ(c.lr_drop_epochs, (std::vector<int>{10, 15}));
+  EXPECT_EQ(c.raster.fade, raster::FadeMode::kValue);
+  EXPECT_EQ(c.raster.rows(), 100);
+  EXPECT_EQ(c.raster.cols(), 60);
+  EXPECT_EQ(c.max_train_samples, 100u);
+  const json written = to_json(c);
+  const TrainConfig back = parse_train_config(written, "written");
+  EXPECT_EQ(to_json(back), written);
+  EXPECT_EQ(back.seed, 42u);
+  EXPECT_EQ(back.checkpoint_every_steps, 500);
+
+  // load_train_config reads the same from a file.
+  const auto dir = covernet::testing::temp_dir("train_config");
+  io::write_text_atomic(dir / "c.json", written.dump());
+  EXPECT_EQ(to_json(load_train_config(dir / "c.json")), written);
+}
+
+TEST(TrainConfig, ErrorsNameTheField) {
+  json j = minimal();
+  j["optimizer"] = {{"lr", -1.0}};
+  EXPECT_NE(error_of(j).find("'optimizer.lr'"), std::string::npos) << error_of(j);
+  j = minimal();
+  j["optimizer"] = {{"name", "rmsprop"}};
+  EXPECT_NE(error_of(j).find("'optimizer.name'"), std::string::npos) << error_of(j);
+  j = minimal();
+  j["batch_sise"] = 3;
+  EXPECT_NE(error_of(j).find("unknown field 'batch_sise'"), std::string::npos) << error_of(j);
+  j = minimal();
+  j["epochs"] = "ten";
+  EXPECT_NE(error_of(j).find("field 'epochs': expected an integer"), std::string::npos) << error_of(j);
+  j = minimal();
+  j["data"]["max_train_samples"] = -5;
+  EXPECT_NE(error_of(j).find("'max_train_samples': must be >= 0"), std::string::npos) << error_of(j);
+  j = minimal();
+  j["raster"] = {{"fade", "sepia"}};
+  EXPECT_NE(error_of(j).find("'fade'"), std::string::npos) << error_of(j);
+  j = minimal();
+  j["raster"] = {{"resolution_m", 0.2}};  // 250 x 250 against the model's 500 x 500
+  EXPECT_NE(error_of(j).find("model.input_rows"), std::string::npos) << error_of(j);
+  j = minimal();
+  j["optimizer"] = json::object();
+  j["optimiser"] = json::object();
+  EXPECT_NE(error_of(j).find("keep one"), std::string::npos);
+  j = minimal();
+  j.erase("model");
+  EXPECT_NE(error_of(j).find("missing field 'model'"), std::string::npos);
+  j = minimal();
+  j["schedule"] = {{"lr_drop_epochs", {25}}};
+  EXPECT_NE(error_of(j).find("schedule.lr_drop_epochs[0]"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(json::array()).find("cfg.json: expected a JSON object"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace covernet::train

@@ -1,0 +1,229 @@
+#include "covernet/train/trainer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "covernet/core/error.hpp"
+#include "covernet/io/atomic_file.hpp"
+#include "covernet/train/checkpoint.hpp"
+#include "../support/test_paths.hpp"
+#include "tiny_model.hpp"
+
+namespace covernet::train {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+TrainInputs tiny_inputs(int train_samples = 24, int val_samples = 8) {
+  TrainInputs in;
+  in.train_samples = testing::synthetic_samples(train_samples, 11);
+  in.val_samples = testing::synthetic_samples(val_samples, 12, 1000);
+  in.render = testing::synthetic_render;
+  in.rows = testing::kTinyRows;
+  in.cols = testing::kTinyCols;
+  in.make_model = testing::make_tiny_model;
+  return in;
+}
+
+TrainHooks quiet(std::int64_t stop_after = 0, std::vector<torch::Tensor>* weights = nullptr) {
+  TrainHooks h;
+  h.show_progress = false;
+  h.stop_after_steps = stop_after;
+  h.distributed = DistributedEnv{};  // one process, whatever the environment says
+  if (weights != nullptr) {
+    h.on_return = [weights](const model::TrajectoryModelImpl& m) {
+      weights->clear();
+      for (const auto& t : model_state_tensors(m)) weights->push_back(t.clone());
+    };
+  }
+  return h;
+}
+
+std::vector<json> read_log(const fs::path& run_dir) {
+  std::vector<json> lines;
+  std::istringstream in(io::read_file(run_dir / "log.jsonl"));
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(json::parse(line));
+  return lines;
+}
+
+void expect_bitwise_equal(const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_FALSE(a.empty());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_TRUE(torch::equal(a[i], b[i])) << "tensor " << i << " differs; max |diff| "
+                                          << (a[i] - b[i]).abs().max().item<double>();
+  }
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(LearningRate, DropsAfterTheConfiguredEpochs) {
+  TrainConfig c;
+  c.lr = 0.1;
+  c.epochs = 6;
+  c.lr_drop_epochs = {2, 4};
+  c.lr_drop_factor = 0.5;
+  EXPECT_DOUBLE_EQ(learning_rate(c, 0), 0.1);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 1), 0.1);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 2), 0.05);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 3), 0.05);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 4), 0.025);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 5), 0.025);
+  EXPECT_EQ(validate_train_config(c), "");
+  c.lr_drop_epochs = {4, 2};
+  EXPECT_NE(validate_train_config(c).find("schedule.lr_drop_epochs[1]"), std::string::npos);
+  c.lr_drop_epochs = {6};
+  EXPECT_NE(validate_train_config(c).find("schedule.lr_drop_epochs[0]"), std::string::npos);
+}
+
+TEST(Trainer, WritesLogBestAndLastWithValidationMetrics) {
+  const auto dir = covernet::testing::temp_dir("train_log");
+  TrainConfig c = testing::tiny_config();
+  c.lr_drop_epochs = {2};
+  const TrainResult r = train_on(c, tiny_inputs(), dir, false, quiet());
+  EXPECT_EQ(r.epochs_done, 3);
+  EXPECT_EQ(r.steps_done, 18);  // 24 samples / batch 4 = 6 steps per epoch
+  const auto log = read_log(dir);
+  ASSERT_EQ(log.size(), 3u);
+  double best = std::numeric_limits<double>::infinity();
+  int best_epoch = 0;
+  for (int e = 0; e < 3; ++e) {
+    EXPECT_EQ(log[e].at("epoch"), e + 1);
+    EXPECT_EQ(log[e].at("global_step"), 6 * (e + 1));
+    EXPECT_DOUBLE_EQ(log[e].at("lr").get<double>(), e < 2 ? 0.01 : 0.001);
+    EXPECT_TRUE(std::isfinite(log[e].at("train_loss").get<double>()));
+    const json& val = log[e].at("val");
+    EXPECT_EQ(val.at("n"), 8);
+    const double ade5 = val.at("minADE_5").get<double>();
+    // minADE_5 with 3 modes is minADE over all of them: never above minADE_1.
+    EXPECT_LE(ade5, val.at("paper").at("minADE_1").get<double>());
+    EXPECT_DOUBLE_EQ(ade5, val.at("paper").at("minADE_5").get<double>());
+    if (ade5 < best) {
+      best = ade5;
+      best_epoch = e + 1;
+    }
+    EXPECT_EQ(log[e].at("best"), best_epoch == e + 1);
+  }
+  EXPECT_DOUBLE_EQ(r.best_val_min_ade_5, best);
+  const LoadedModel best_model = load_checkpoint_model(dir / "best.pt", testing::make_tiny_model);
+  EXPECT_EQ(best_model.meta.at("state").at("best_epoch"), best_epoch);
+  EXPECT_EQ(best_model.meta.at("state").at("epoch"), best_epoch);
+  const LoadedModel last = load_checkpoint_model(dir / "last.pt", testing::make_tiny_model);
+  EXPECT_EQ(last.meta.at("state").at("epoch"), 3);
+  EXPECT_EQ(last.meta.at("state").at("global_step"), 18);
+  EXPECT_EQ(to_json(last.config), to_json(c));
+  EXPECT_TRUE(fs::exists(dir / "config.json"));
+}
+
+TEST(Trainer, TinyModelOverfitsAFewSamples) {
+  const auto dir = covernet::testing::temp_dir("train_overfit");
+  TrainConfig c = testing::tiny_config();
+  c.epochs = 60;
+  c.lr = 0.05;
+  c.checkpoint_every_steps = 0;
+  const TrainResult r = train_on(c, tiny_inputs(8, 0), dir, false, quiet());
+  EXPECT_EQ(r.epochs_done, 60);
+  const auto log = read_log(dir);
+  ASSERT_EQ(log.size(), 60u);
+  const double first = log.front().at("train_loss").get<double>(), final = log.back().at("train_loss").get<double>();
+  EXPECT_LT(final, 0.2 * first) << "first epoch " << first << ", last " << final;
+  EXPECT_TRUE(log.back().at("val").is_null());  // no validation samples: best by train loss
+}
+
+TEST(Trainer, InterruptedAndResumedRunEqualsUninterruptedBitwise) {
+  for (const std::string optimizer : {"sgd", "adam"}) {
+    SCOPED_TRACE(optimizer);
+    TrainConfig c = testing::tiny_config();
+    c.optimizer = optimizer;
+    c.lr = optimizer == "adam" ? 1e-3 : 0.01;
+    const auto inputs = tiny_inputs();
+    std::vector<torch::Tensor> straight, resumed;
+    const auto a = covernet::testing::temp_dir("train_straight_" + optimizer);
+    train_on(c, inputs, a, false, quiet(0, &straight));
+
+    // Killed after step 5 (checkpoint of step 4 kept), resumed, killed after 3 more steps
+    // (past the epoch end at step 6), resumed to the end.
+    const auto b = covernet::testing::temp_dir("train_resumed_" + optimizer);
+    TrainResult r = train_on(c, inputs, b, false, quiet(5));
+    EXPECT_EQ(r.steps_done, 5);
+    r = train_on(c, inputs, b, true, quiet(3));
+    EXPECT_EQ(r.steps_done, 7);
+    r = train_on(c, inputs, b, true, quiet(0, &resumed));
+    EXPECT_EQ(r.steps_done, 18);
+    expect_bitwise_equal(straight, resumed);
+    const auto log_a = read_log(a), log_b = read_log(b);
+    ASSERT_EQ(log_b.size(), 3u);
+    for (int e = 0; e < 3; ++e) {
+      EXPECT_EQ(log_a[e].at("train_loss"), log_b[e].at("train_loss"));
+      EXPECT_EQ(log_a[e].at("val").at("minADE_5"), log_b[e].at("val").at("minADE_5"));
+    }
+    // The checkpoints hold the same weights too.
+    expect_bitwise_equal(model_state_tensors(*load_checkpoint_model(a / "last.pt", testing::make_tiny_model).model),
+                         model_state_tensors(*load_checkpoint_model(b / "last.pt", testing::make_tiny_model).model));
+  }
+}
+
+TEST(Trainer, ACorruptNewestCheckpointFallsBackToThePrevious) {
+  const TrainConfig c = testing::tiny_config();
+  const auto inputs = tiny_inputs();
+  std::vector<torch::Tensor> straight, resumed;
+  const auto a = covernet::testing::temp_dir("train_corrupt_a");
+  train_on(c, inputs, a, false, quiet(0, &straight));
+  const auto b = covernet::testing::temp_dir("train_corrupt_b");
+  train_on(c, inputs, b, false, quiet(5));  // checkpoints at steps 2 and 4
+  std::string bytes = io::read_file(b / "last.pt");
+  bytes[bytes.size() / 2] ^= 0x40;
+  io::write_text_atomic(b / "last.pt", bytes);
+  EXPECT_NE(error_of([&] { read_checkpoint_file(b / "last.pt"); }).find("CRC-32"), std::string::npos);
+  const TrainResult r = train_on(c, inputs, b, true, quiet(0, &resumed));
+  EXPECT_EQ(r.steps_done, 18);
+  expect_bitwise_equal(straight, resumed);
+}
+
+TEST(Trainer, RefusesToOverwriteARunAndToResumeWithAnotherConfig) {
+  const auto dir = covernet::testing::temp_dir("train_refuse");
+  TrainConfig c = testing::tiny_config();
+  c.epochs = 1;
+  train_on(c, tiny_inputs(), dir, false, quiet());
+  const std::string e = error_of([&] { train_on(c, tiny_inputs(), dir, false, quiet()); });
+  EXPECT_NE(e.find("pass --resume"), std::string::npos) << e;
+  TrainConfig other = c;
+  other.lr = 0.5;
+  const std::string d = error_of([&] { train_on(other, tiny_inputs(), dir, true, quiet()); });
+  EXPECT_NE(d.find("'optimizer.lr'"), std::string::npos) << d;
+  // A finished run returns at once; more epochs extend it.
+  const std::string before = io::read_file(dir / "last.pt");
+  EXPECT_EQ(train_on(c, tiny_inputs(), dir, true, quiet()).epochs_done, 1);
+  EXPECT_EQ(io::read_file(dir / "last.pt"), before);
+  TrainConfig longer = c;
+  longer.epochs = 2;
+  EXPECT_EQ(train_on(longer, tiny_inputs(), dir, true, quiet()).epochs_done, 2);
+  EXPECT_EQ(read_log(dir).size(), 2u);
+}
+
+TEST(Trainer, RejectsABatchLargerThanTheSplitAndABadWorldSplit) {
+  const auto dir = covernet::testing::temp_dir("train_small");
+  TrainConfig c = testing::tiny_config();
+  c.batch_size = 30;
+  EXPECT_NE(error_of([&] { train_on(c, tiny_inputs(), dir, false, quiet()); }).find("fewer than one batch"),
+            std::string::npos);
+  c.batch_size = 5;
+  TrainHooks h = quiet();
+  h.distributed = DistributedEnv{0, 2, "127.0.0.1", 29500};
+  EXPECT_NE(error_of([&] { train_on(c, tiny_inputs(), dir, false, h); }).find("multiple of WORLD_SIZE"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace covernet::train
