@@ -1,0 +1,61 @@
+// `covernet experiment`: the paper's whole study from one config (experiment/), resumable:
+// a rerun skips the stages that are complete. Progress on stderr; the JSON summary last
+// on stdout.
+
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "covernet/cli/commands.hpp"
+#include "covernet/cli/output.hpp"
+#include "covernet/experiment/config.hpp"
+#include "covernet/experiment/experiment.hpp"
+
+namespace covernet::cli {
+
+namespace {
+
+struct ExperimentArgs {
+  std::string config, out, dataroot, only;
+  bool quiet = false;
+};
+
+std::vector<std::string> split_names(const std::string& text) {
+  std::vector<std::string> names;
+  std::stringstream in(text);
+  std::string name;
+  while (std::getline(in, name, ',')) {
+    if (!name.empty()) names.push_back(name);
+  }
+  return names;
+}
+
+int run_experiment_command(const ExperimentArgs& a) {
+  const experiment::ExperimentConfig config = experiment::load_experiment_config(a.config);
+  experiment::ExperimentOptions options;
+  options.run_dir = a.out;
+  options.dataroot_override = a.dataroot;
+  options.only = split_names(a.only);
+  options.show_progress = !a.quiet;
+  const experiment::ExperimentResult result = experiment::run_experiment(config, options);
+  print_summary(result.summary);
+  return 0;
+}
+
+}  // namespace
+
+void add_experiment_commands(CLI::App& app, Action& action) {
+  auto args = std::make_shared<ExperimentArgs>();
+  CLI::App* c = app.add_subcommand(
+      "experiment", "The paper's study end to end (data, sets, training, evaluation, report); resumable");
+  c->add_option("--config", args->config, "Experiment config JSON (configs/demo.json, ...)")->required();
+  c->add_option("--out", args->out, "Run folder: stages/, sets/, models/, figures/, results.md, index.html")
+      ->required();
+  c->add_option("--dataroot", args->dataroot, "nuScenes dataroot (replaces data.dataroot of a nuscenes config)");
+  c->add_option("--only", args->only, "Models to run, comma separated (default: all of the config)");
+  c->add_flag("--quiet", args->quiet, "No progress on stderr");
+  c->callback([&action, args] { action = [args] { return run_experiment_command(*args); }; });
+}
+
+}  // namespace covernet::cli

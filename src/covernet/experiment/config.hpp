@@ -1,0 +1,123 @@
+#pragma once
+// The config of one experiment (`covernet experiment --config CONFIG.json`): the paper's
+// study (§4, Table 1, Figs. 4-7) as data, trajectory sets, models, training defaults and
+// evaluation. JSON, strict: an unknown key or a value of the wrong type or range is an
+// InputError naming the file and the field ("configs/demo.json: models[2].kind: ...").
+// docs/experiment.md is the reference of every field.
+//
+//   {"name": "demo",
+//    "data": {"source": "synth", "scenes": 24, "seed": 0}
+//         or {"source": "nuscenes", "dataroot": "...", "version": "v1.0-mini",
+//             "train_split": "mini_train", "val_split": "mini_val"},
+//    "sets": {"fixed_epsilons_m": [2, 4, 8], "fixed_sizes": [16, 64],
+//             "dynamic_epsilons_m": [3], "dynamic_sizes": [16, 64], "hybrid_epsilons_m": [4],
+//             "curve_epsilons_m": [1, 2, 3, 4, 5, 8], ...},
+//    "training": { defaults of every learned model: train::TrainConfig's JSON },
+//    "models": [{"name": "covernet_fixed_eps4", "kind": "covernet", "set": "fixed_eps4",
+//                "model": {...}, "training": {...}}, ...],
+//    "evaluation": {"max_samples": 0, "hit_k_max": 15, ...}}
+//
+// Trajectory sets are named by what builds them: fixed_eps<E> (greedy cover at E m),
+// fixed_k<K> (the greedy cover with at most K elements: the smallest E found by
+// bisection, MultiPath's fixed anchors), dynamic_eps<E>, dynamic_k<K> (at most K
+// profiles), hybrid_eps<E>; E printed as %g ("fixed_eps2.5"). Models name their set.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace covernet::experiment {
+
+struct DataConfig {
+  std::string source = "synth";  // "synth" | "nuscenes"
+  // synth: the built-in world (synth::SynthOptions), written into RUN_DIR/data/world.
+  int scenes = 24;
+  std::uint64_t seed = 0;
+  double val_fraction = 0.2;
+  // nuscenes: an existing dataroot (overridable on the command line).
+  std::filesystem::path dataroot;
+  std::string version;  // default: "v1.0-synth" (synth), required for nuscenes
+  std::string train_split = "train", val_split = "val";
+};
+
+struct SetsConfig {
+  std::vector<double> fixed_epsilons_m{2.0, 4.0, 8.0};
+  std::vector<int> fixed_sizes;             // fixed_k<K>: MultiPath's fixed anchors
+  std::vector<double> dynamic_epsilons_m{3.0};
+  std::vector<int> dynamic_sizes;           // dynamic_k<K>: dynamic anchors
+  double dynamic_sizes_epsilon_m = 2.0;     // the epsilon dynamic_k<K> is pruned at
+  std::vector<double> hybrid_epsilons_m{4.0};
+  std::vector<double> curve_epsilons_m{1.0, 2.0, 3.0, 4.0, 5.0, 8.0};  // Fig. 5
+  std::vector<double> coverage_epsilons_m{1.0, 2.0, 4.0};  // coverage of the val futures
+  std::vector<double> picture_speeds_mps{2.0, 8.0, 15.0};  // Fig. 7 dynamic pictures
+  std::string control_grid;  // "lat=MIN:MAX:STEP,lon=..." (trajset's default when empty)
+};
+
+// One model of the study.
+struct ModelEntry {
+  std::string name;  // a safe file stem (models/<name>/ holds its outputs)
+  // "constant_velocity_heading" | "physics_oracle" (physics, no training) |
+  // "covernet" | "mtp" | "multipath" (learned: need the libtorch build).
+  std::string kind;
+  std::string set;    // covernet: its trajectory set; multipath: its anchors
+  int num_modes = 0;  // mtp: number of regressed modes
+  nlohmann::json model = nlohmann::json::object();     // more model::ModelConfig fields
+  nlohmann::json training = nlohmann::json::object();  // overrides of the defaults
+  std::string label;  // name shown in tables and figures (default: name)
+
+  bool learned() const;
+  std::string display_name() const { return label.empty() ? name : label; }
+};
+
+struct EvaluationConfig {
+  std::size_t max_samples = 0;  // of the val split, evenly spaced; 0: all
+  int hit_k_max = 15;           // Fig. 6: HitRate_{k, d} for k = 1 .. hit_k_max
+  double hit_distance_m = 2.0;
+  int top_modes = 25;           // modes kept per prediction (the challenge's limit)
+  bool off_road = true;         // OffRoadRate (needs the map expansion)
+  int examples = 3;             // Fig. 4: example agents (rows)
+  std::vector<std::string> example_models;  // Fig. 4 columns (default: up to 4 models)
+};
+
+struct ExperimentConfig {
+  std::string name = "experiment";
+  DataConfig data;
+  SetsConfig sets;
+  nlohmann::json training = nlohmann::json::object();  // train::TrainConfig JSON (partial)
+  std::vector<ModelEntry> models;
+  EvaluationConfig evaluation;
+  std::string source;  // the file it was read from (messages)
+
+  const ModelEntry* find_model(const std::string& name) const;
+};
+
+// A set the sets stage builds.
+struct SetSpec {
+  std::string name;  // fixed_eps4, fixed_k16, dynamic_eps3, dynamic_k16, hybrid_eps4
+  std::string kind;  // "fixed" | "dynamic" | "hybrid"
+  double epsilon_m = 0.0;   // 0 for the _k sets of fixed kind (found by bisection)
+  int max_size = 0;         // _k sets: at most this many elements
+  std::string file() const; // relative to RUN_DIR: sets/<name>.npy | .json
+};
+std::vector<SetSpec> set_specs(const SetsConfig& sets);
+
+// "%g" of a distance, the spelling inside set names.
+std::string format_number(double value);
+
+// The kinds a model entry may have, in documentation order.
+const std::vector<std::string>& model_kinds();
+
+// Strict parse (see the top of this file). `where` names the file in messages.
+ExperimentConfig parse_experiment_config(const nlohmann::json& j, const std::string& where);
+ExperimentConfig load_experiment_config(const std::filesystem::path& path);
+
+// The parts of a config, as canonical JSON: what each stage's hash is computed from.
+nlohmann::json to_json(const DataConfig& data);
+nlohmann::json to_json(const ModelEntry& model);
+nlohmann::json to_json(const EvaluationConfig& evaluation);
+
+}  // namespace covernet::experiment

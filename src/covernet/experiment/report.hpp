@@ -1,0 +1,49 @@
+#pragma once
+// The experiment's report in RUN_DIR: results.md and results.json (the paper's Table 1
+// columns plus the devkit's MissRate and OffRoadRate, one row per model), the figures
+// (PNG, RUN_DIR/figures/) and index.html showing both with relative links:
+//   figures/coverage_curve.png      Fig. 5: set size for 100% coverage versus epsilon
+//   figures/hit_rate_vs_k.png       Fig. 6: HitRate_{k, d} versus k, every model
+//   figures/examples.png            Fig. 4: several models' top modes over the same inputs
+//   figures/set_<name>.png          Fig. 7: fixed sets; dynamic / hybrid ones as
+//   figures/set_<name>_<v>mps.png   materialised at each picture speed
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "covernet/data/nuscenes/predict_helper.hpp"
+#include "covernet/experiment/config.hpp"
+
+namespace covernet::experiment {
+
+struct ReportInput {
+  const ExperimentConfig* config = nullptr;
+  std::filesystem::path run_dir;
+  // One per evaluated model, in config order: the eval stage's "row" (see experiment.cpp:
+  // model, label, kind, modes, n, minADE_1.., FDE, HitRate_5_2m, MissRate_5_2m,
+  // OffRoadRate, hit_rate_by_k, predictions).
+  std::vector<nlohmann::json> rows;
+  std::vector<std::pair<std::string, std::string>> pending;  // model, why not in the table
+  std::vector<nlohmann::json> sets;  // the set stages' summaries (name, kind, k, file, coverage)
+  nlohmann::json curve;              // the curve stage's summary (null when none)
+  nlohmann::json data;               // the data and futures stages' summaries
+  const data::nuscenes::PredictHelper* helper = nullptr;  // example pictures (may be null)
+  bool show_progress = true;
+};
+
+// The column names of results.md in order, and the JSON keys of a row they show.
+struct Column {
+  std::string title, key;
+};
+std::vector<Column> table_columns(double hit_distance_m);
+
+// Writes everything above; returns the files written, relative to RUN_DIR.
+std::vector<std::string> write_report(const ReportInput& input);
+
+// results.md's table (GitHub markdown), for tests and the README.
+std::string markdown_table(const std::vector<nlohmann::json>& rows, double hit_distance_m);
+
+}  // namespace covernet::experiment

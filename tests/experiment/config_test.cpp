@@ -1,0 +1,168 @@
+#include "covernet/experiment/config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "covernet/core/error.hpp"
+
+namespace covernet::experiment {
+namespace {
+
+using nlohmann::json;
+
+json minimal() {
+  return json::parse(R"({"name": "t", "data": {"source": "synth", "scenes": 2, "seed": 3},
+                         "models": [{"name": "cv", "kind": "constant_velocity_heading"}]})");
+}
+
+// The message of the InputError that parsing `j` throws ("" when it parses).
+std::string error_of(const json& j) {
+  try {
+    parse_experiment_config(j, "cfg.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ExperimentConfig, MinimalHasTheDocumentedDefaults) {
+  const ExperimentConfig c = parse_experiment_config(minimal(), "cfg.json");
+  EXPECT_EQ(c.name, "t");
+  EXPECT_EQ(c.data.source, "synth");
+  EXPECT_EQ(c.data.scenes, 2);
+  EXPECT_EQ(c.data.seed, 3u);
+  EXPECT_EQ(c.data.version, "v1.0-synth");
+  EXPECT_EQ(c.data.train_split, "train");
+  EXPECT_EQ(c.data.val_split, "val");
+  EXPECT_EQ(c.sets.fixed_epsilons_m, (std::vector<double>{2, 4, 8}));
+  EXPECT_EQ(c.evaluation.hit_k_max, 15);
+  EXPECT_EQ(c.evaluation.top_modes, 25);
+  ASSERT_EQ(c.models.size(), 1u);
+  EXPECT_FALSE(c.models[0].learned());
+  EXPECT_EQ(c.models[0].display_name(), "cv");
+}
+
+TEST(ExperimentConfig, SetNamesFollowTheirParameters) {
+  SetsConfig s;
+  s.fixed_epsilons_m = {2.5, 8};
+  s.fixed_sizes = {16};
+  s.dynamic_epsilons_m = {3};
+  s.dynamic_sizes = {64};
+  s.hybrid_epsilons_m = {4};
+  const auto specs = set_specs(s);
+  std::vector<std::string> names;
+  for (const auto& spec : specs) names.push_back(spec.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"fixed_eps2.5", "fixed_eps8", "fixed_k16", "dynamic_eps3",
+                                             "dynamic_k64", "hybrid_eps4"}));
+  EXPECT_EQ(specs[0].file(), "sets/fixed_eps2.5.npy");
+  EXPECT_EQ(specs[3].file(), "sets/dynamic_eps3.json");
+  EXPECT_EQ(specs[2].max_size, 16);
+  EXPECT_EQ(specs[4].max_size, 64);
+  EXPECT_DOUBLE_EQ(specs[4].epsilon_m, s.dynamic_sizes_epsilon_m);
+}
+
+TEST(ExperimentConfig, LearnedModelsNameTheirSet) {
+  json j = minimal();
+  j["models"].push_back({{"name", "cn"}, {"kind", "covernet"}, {"set", "fixed_eps4"}});
+  j["models"].push_back({{"name", "mtp3"}, {"kind", "mtp"}, {"num_modes", 3}});
+  const ExperimentConfig c = parse_experiment_config(j, "cfg.json");
+  EXPECT_TRUE(c.find_model("cn")->learned());
+  EXPECT_EQ(c.find_model("mtp3")->num_modes, 3);
+
+  j["models"][1]["set"] = "fixed_eps5";
+  const std::string e = error_of(j);
+  EXPECT_NE(e.find("cfg.json: models[1].set: 'fixed_eps5' is not a set"), std::string::npos) << e;
+  EXPECT_NE(e.find("fixed_eps2, fixed_eps4, fixed_eps8"), std::string::npos) << e;
+}
+
+TEST(ExperimentConfig, ErrorsNameTheFileAndTheField) {
+  struct Case {
+    std::string patch;  // JSON merge patch onto minimal()
+    std::string expected;
+  };
+  const Case cases[] = {
+      {R"({"data": {"source": "carla"}})", "cfg.json: data.source: 'carla' is not one of synth, nuscenes"},
+      {R"({"data": {"scenes": 1}})", "data.scenes"},
+      {R"({"data": {"sceens": 4}})", "cfg.json: data.sceens: unknown field"},
+      {R"({"data": {"source": "nuscenes", "scenes": null, "seed": null}})", "data.version: is required"},
+      {R"({"sets": {"fixed_epsilons_m": [2, -1]}})", "sets.fixed_epsilons_m[1]: -1 must be > 0"},
+      {R"({"sets": {"fixed_epsilons_m": [2, 2]}})", "sets.fixed_epsilons_m[1]: 2 is listed twice"},
+      {R"({"sets": {"fixed_sizes": [0]}})", "sets.fixed_sizes[0]"},
+      {R"({"evaluation": {"top_modes": 30}})", "evaluation.top_modes: 30 must be <= 25"},
+      {R"({"evaluation": {"hit_k_max": 20, "top_modes": 10}})", "evaluation.hit_k_max: 20 must be <= top_modes"},
+      {R"({"evaluation": {"example_models": ["nope"]}})", "evaluation.example_models: 'nope'"},
+      {R"({"evaluation": {"max_samples": -3}})", "evaluation.max_samples: -3 must be >= 0"},
+      {R"({"name": "../up"})", "name: '../up' cannot be a file name"},
+      {R"({"models": []})", "models: is required"},
+      {R"({"training": {"data": {"dataroot": "/x"}}})", "training.data.dataroot: is set by the experiment"},
+      {R"({"extra": 1})", "cfg.json: extra: unknown field"},
+  };
+  for (const Case& c : cases) {
+    json j = minimal();
+    j.merge_patch(json::parse(c.patch));
+    const std::string e = error_of(j);
+    EXPECT_NE(e.find(c.expected), std::string::npos) << c.patch << " -> '" << e << "'";
+  }
+}
+
+TEST(ExperimentConfig, ModelEntriesAreChecked) {
+  struct Case {
+    json model;
+    std::string expected;
+  };
+  const Case cases[] = {
+      {{{"name", "x"}, {"kind", "lstm"}}, "models[1].kind: 'lstm' is not one of constant_velocity_heading"},
+      {{{"name", "x/y"}, {"kind", "physics_oracle"}}, "models[1].name: 'x/y' cannot be a file name"},
+      {{{"name", "cv"}, {"kind", "physics_oracle"}}, "models[1].name: 'cv' is used twice"},
+      {{{"name", "x"}, {"kind", "covernet"}}, "models[1].set: is required for kind covernet"},
+      {{{"name", "x"}, {"kind", "mtp"}}, "models[1].num_modes: is required for kind mtp"},
+      {{{"name", "x"}, {"kind", "mtp"}, {"num_modes", 0}}, "models[1].num_modes: 0 must be >= 1"},
+      {{{"name", "x"}, {"kind", "multipath"}, {"set", "fixed_eps4"}, {"num_modes", 16}},
+       "models[1].num_modes: is given by the set"},
+      {{{"name", "x"}, {"kind", "physics_oracle"}, {"training", {{"epochs", 1}}}}, "models[1].training: is not used"},
+      {{{"name", "x"}, {"kind", "covernet"}, {"set", "fixed_eps4"}, {"model", {{"kind", "mtp"}}}},
+       "models[1].model.kind: is set by the experiment"},
+      {{{"name", "x"}, {"kind", "covernet"}, {"set", "fixed_eps4"}, {"colour", "red"}}, "models[1].colour: unknown field"},
+  };
+  for (const Case& c : cases) {
+    json j = minimal();
+    j["models"].push_back(c.model);
+    const std::string e = error_of(j);
+    EXPECT_NE(e.find(c.expected), std::string::npos) << c.model.dump() << " -> '" << e << "'";
+  }
+}
+
+TEST(ExperimentConfig, ShippedConfigsParse) {
+  for (const char* name : {"demo", "nuscenes-mini", "nuscenes-paper"}) {
+    const std::string path = std::string(COVERNET_SOURCE_DIR) + "/configs/" + name + ".json";
+    const ExperimentConfig c = load_experiment_config(path);
+    EXPECT_FALSE(c.models.empty()) << path;
+    bool has_covernet = false, has_baseline = false;
+    for (const auto& m : c.models) {
+      has_covernet = has_covernet || m.kind == "covernet";
+      has_baseline = has_baseline || m.kind == "constant_velocity_heading";
+    }
+    EXPECT_TRUE(has_covernet) << path;
+    EXPECT_TRUE(has_baseline) << path;
+  }
+  const ExperimentConfig paper = load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-paper.json");
+  EXPECT_EQ(paper.data.source, "nuscenes");
+  EXPECT_EQ(paper.training.at("model").at("backbone"), "resnet50");
+  EXPECT_DOUBLE_EQ(paper.training.at("optimizer").at("lr").get<double>(), 1e-4);
+  EXPECT_EQ(paper.training.at("batch_size"), 64);
+  // The paper's Table 1 rows: MTP 1, 3, 16, 64; MultiPath 16, 64 fixed and dynamic;
+  // CoverNet fixed at 8, 5, 4, 3, 2 m, dynamic at 3 m, hybrid.
+  for (const char* m : {"mtp_1", "mtp_3", "mtp_16", "mtp_64", "multipath_16", "multipath_64", "multipath_dyn_16",
+                        "multipath_dyn_64", "covernet_fixed_eps8", "covernet_fixed_eps5", "covernet_fixed_eps4",
+                        "covernet_fixed_eps3", "covernet_fixed_eps2", "covernet_dynamic_eps3", "covernet_hybrid"}) {
+    EXPECT_NE(paper.find_model(m), nullptr) << m;
+  }
+}
+
+TEST(ExperimentConfig, ReadsFilesAndReportsBadJson) {
+  EXPECT_THROW(load_experiment_config("/nonexistent/x.json"), InputError);
+}
+
+}  // namespace
+}  // namespace covernet::experiment

@@ -1,0 +1,251 @@
+#include "covernet/experiment/experiment.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <stdexcept>
+
+#include "../support/test_paths.hpp"
+#include "covernet/core/error.hpp"
+#include "covernet/experiment/report.hpp"
+#include "covernet/io/atomic_file.hpp"
+#include "covernet/predict/submission.hpp"
+#include "covernet/trajset/set_io.hpp"
+#include "tiny_config.hpp"
+
+namespace covernet::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+ExperimentConfig tiny() {
+  return parse_experiment_config(testing::tiny_experiment_config(built_with_training()), "tiny.json");
+}
+
+ExperimentOptions options_for(const fs::path& dir) {
+  ExperimentOptions o;
+  o.run_dir = dir;
+  o.show_progress = false;
+  return o;
+}
+
+std::set<std::string> stages_that(const json& summary, const std::string& state) {
+  std::set<std::string> out;
+  for (const auto& [stage, s] : summary.at("stages").items()) {
+    if (s == state) out.insert(stage);
+  }
+  return out;
+}
+
+// One full run shared by the tests below (the pipeline is the slow part).
+class ExperimentRun : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(testing::temp_dir("experiment_run"));
+    first_ = new json(run_experiment(tiny(), options_for(*dir_)).summary);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete first_;
+  }
+  static fs::path* dir_;
+  static json* first_;
+};
+fs::path* ExperimentRun::dir_ = nullptr;
+json* ExperimentRun::first_ = nullptr;
+
+TEST_F(ExperimentRun, WritesEveryReportFileWithOneFiniteRowPerModel) {
+  const ExperimentConfig config = tiny();
+  const fs::path& d = *dir_;
+  for (const char* f : {"results.md", "results.json", "index.html", "figures/coverage_curve.png",
+                        "figures/hit_rate_vs_k.png", "figures/examples.png", "figures/set_fixed_eps4.png",
+                        "figures/set_fixed_eps8.png", "figures/set_fixed_k8.png", "figures/set_dynamic_eps4_8mps.png",
+                        "figures/set_hybrid_eps4_8mps.png", "sets/curve.json", "sets/fixed_eps4.npy",
+                        "sets/dynamic_eps4.json", "sets/hybrid_eps4.json"}) {
+    EXPECT_TRUE(fs::exists(d / f)) << f;
+    if (std::string(f).ends_with(".png")) {
+      // A PNG signature, not an empty placeholder.
+      const std::string bytes = io::read_file(d / f);
+      EXPECT_EQ(bytes.substr(1, 3), "PNG") << f;
+    }
+  }
+  const json results = json::parse(io::read_file(d / "results.json"));
+  const auto& rows = results.at("rows");
+  ASSERT_EQ(rows.size(), config.models.size());
+  const std::string md = io::read_file(d / "results.md");
+  const std::string html = io::read_file(d / "index.html");
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const json& row = rows[i];
+    EXPECT_EQ(row.at("model"), config.models[i].name);
+    EXPECT_EQ(row.at("n"), 30);  // evaluation.max_samples of a larger val split
+    for (const char* key : {"minADE_1", "minADE_5", "minADE_10", "minADE_15", "FDE", "HitRate_5_2m", "MissRate_5_2m",
+                            "OffRoadRate"}) {
+      ASSERT_TRUE(row.at(key).is_number()) << row.at("model") << " " << key;
+      const double v = row.at(key).get<double>();
+      EXPECT_TRUE(std::isfinite(v) && v >= 0.0) << row.at("model") << " " << key << " = " << v;
+    }
+    // minADE_k is a minimum over more modes as k grows.
+    EXPECT_LE(row.at("minADE_5").get<double>(), row.at("minADE_1").get<double>());
+    EXPECT_LE(row.at("minADE_15").get<double>(), row.at("minADE_10").get<double>());
+    // Fig. 6's curve is computed apart from the table: it must agree at k = 5, and grow.
+    const auto hits = row.at("hit_rate_by_k").get<std::vector<double>>();
+    ASSERT_EQ(hits.size(), 10u);
+    EXPECT_DOUBLE_EQ(hits[4], row.at("HitRate_5_2m").get<double>());
+    for (std::size_t k = 1; k < hits.size(); ++k) EXPECT_GE(hits[k], hits[k - 1]);
+    // A hit (max distance <= 2) and a devkit miss (max distance >= 2) can both hold only
+    // at exactly 2 m: with real-valued errors, hit + miss = 1.
+    EXPECT_NEAR(row.at("HitRate_5_2m").get<double>() + row.at("MissRate_5_2m").get<double>(), 1.0, 1e-12);
+    const std::string label = config.models[i].display_name();
+    EXPECT_NE(md.find("| " + label + " |"), std::string::npos) << label;
+    std::string escaped;  // index.html escapes HTML's special characters
+    for (char c : label) escaped += c == '&' ? std::string("&amp;") : std::string(1, c);
+    EXPECT_NE(html.find("<td>" + escaped + "</td>"), std::string::npos) << label;
+  }
+  // A one-mode baseline: minADE_k does not depend on k.
+  EXPECT_EQ(rows[0].at("modes"), 1);
+  EXPECT_DOUBLE_EQ(rows[0].at("minADE_1").get<double>(), rows[0].at("minADE_15").get<double>());
+  // The oracle picks, per agent, the best of four models that include constant velocity.
+  EXPECT_LE(rows[1].at("minADE_1").get<double>(), rows[0].at("minADE_1").get<double>());
+  // The table's rows are exactly the models (header + separator + rows).
+  const std::string table = markdown_table(rows.get<std::vector<json>>(), 2.0);
+  EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), static_cast<long>(rows.size() + 2));
+  EXPECT_NE(md.find(table), std::string::npos);
+  // index.html links its figures relatively, and each exists.
+  for (const json& f : results.at("figures")) {
+    const std::string file = f.at("file");
+    EXPECT_NE(html.find("src=\"" + file + "\""), std::string::npos) << file;
+    EXPECT_TRUE(fs::exists(d / file)) << file;
+  }
+  // The sets: fixed_k8 has at most 8 elements; coverage grows with epsilon.
+  for (const json& s : results.at("sets")) {
+    if (s.at("name") == "fixed_k8") {
+      EXPECT_LE(s.at("k").get<int>(), 8);
+      EXPECT_EQ(trajset::read_trajectory_set(d / "sets/fixed_k8.npy").size(), s.at("k").get<std::size_t>());
+    }
+    const auto& cov = s.at("val_coverage");
+    EXPECT_LE(cov[0].at("covered").get<double>(), cov[1].at("covered").get<double>());
+  }
+  // The curve: a larger epsilon never needs more trajectories.
+  const json curve = json::parse(io::read_file(d / "sets/curve.json"));
+  EXPECT_GE(curve.at("fixed")[0].get<int>(), curve.at("fixed")[1].get<int>());
+  // The JSON summary: every stage ran the first time.
+  EXPECT_TRUE(stages_that(*first_, "skipped").empty());
+  ASSERT_EQ(first_->at("rows").size(), config.models.size());
+  for (std::size_t i = 0; i < config.models.size(); ++i) {
+    EXPECT_EQ(first_->at("rows")[i].at("model"), config.models[i].name);  // config order
+  }
+}
+
+TEST_F(ExperimentRun, PredictionsAreValidSubmissions) {
+  const json results = json::parse(io::read_file(*dir_ / "results.json"));
+  for (const json& row : results.at("rows")) {
+    const auto predictions = predict::read_submission(*dir_ / row.at("predictions").get<std::string>());
+    EXPECT_EQ(predictions.size(), 30u);
+    for (const auto& p : predictions) EXPECT_EQ(p.num_modes(), row.at("modes").get<std::size_t>() > 25 ? 25 : row.at("modes").get<std::size_t>());
+  }
+}
+
+TEST_F(ExperimentRun, ARerunSkipsEveryFinishedStage) {
+  const json again = run_experiment(tiny(), options_for(*dir_)).summary;
+  EXPECT_TRUE(stages_that(again, "ran").empty()) << again.dump();
+  EXPECT_EQ(stages_that(again, "skipped"), stages_that(*first_, "ran"));
+  EXPECT_EQ(again.at("rows"), first_->at("rows"));
+}
+
+TEST_F(ExperimentRun, AChangedEvaluationRerunsOnlyEvaluationAndReport) {
+  const fs::path d = testing::temp_dir("experiment_change");
+  fs::copy(*dir_, d, fs::copy_options::recursive);
+  json j = testing::tiny_experiment_config(built_with_training());
+  j["evaluation"]["max_samples"] = 20;
+  const json summary = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
+  std::set<std::string> expected_ran = {"report"};
+  for (const auto& m : tiny().models) expected_ran.insert("eval/" + m.name);
+  EXPECT_EQ(stages_that(summary, "ran"), expected_ran);
+  EXPECT_EQ(summary.at("rows")[0].at("n"), 20);
+  fs::remove_all(d);
+}
+
+TEST(Experiment, AnInterruptedRunResumesWhereItStopped) {
+  const fs::path d = testing::temp_dir("experiment_interrupt");
+  ExperimentOptions o = options_for(d);
+  o.fail_in_stage = "eval/oracle";  // dies after writing part of its work
+  EXPECT_THROW(run_experiment(tiny(), o), std::runtime_error);
+  EXPECT_TRUE(fs::exists(d / "stages" / "eval.oracle.started.json"));
+  EXPECT_FALSE(fs::exists(d / "stages" / "eval.oracle.done.json"));
+  EXPECT_TRUE(fs::exists(d / "stages" / "eval.cv.done.json"));
+  EXPECT_FALSE(fs::exists(d / "results.md"));
+  // A partial stage folder too: one set's output vanished.
+  fs::remove(d / "sets" / "fixed_eps4.npy");
+
+  const json summary = run_experiment(tiny(), options_for(d)).summary;
+  std::set<std::string> ran = stages_that(summary, "ran");
+  std::set<std::string> expected = {"set/fixed_eps4", "eval/oracle", "report"};
+  if (built_with_training()) expected.insert("eval/covernet_eps8");  // after oracle in config order
+  EXPECT_EQ(ran, expected);
+  EXPECT_TRUE(stages_that(summary, "skipped").count("data"));
+  EXPECT_TRUE(stages_that(summary, "skipped").count("eval/cv"));
+  EXPECT_TRUE(fs::exists(d / "results.md"));
+  EXPECT_FALSE(fs::exists(d / "stages" / "eval.oracle.started.json"));
+  fs::remove_all(d);
+}
+
+TEST(Experiment, OnlyRunsTheNamedModelsAndTheReportListsTheRest) {
+  const fs::path d = testing::temp_dir("experiment_only");
+  ExperimentOptions o = options_for(d);
+  o.only = {"cv"};
+  const json summary = run_experiment(tiny(), o).summary;
+  EXPECT_EQ(summary.at("rows").size(), 1u);
+  EXPECT_FALSE(summary.at("stages").contains("eval/oracle"));
+  const json results = json::parse(io::read_file(d / "results.json"));
+  EXPECT_EQ(results.at("rows").size(), 1u);
+  ASSERT_GE(results.at("pending").size(), 1u);
+  EXPECT_EQ(results.at("pending")[0].at("model"), "oracle");
+  // Then the other one: the report shows both, cv's evaluation reused.
+  o.only = {"oracle"};
+  const json second = run_experiment(tiny(), o).summary;
+  EXPECT_EQ(second.at("stages").at("report"), "ran");
+  const json both = json::parse(io::read_file(d / "results.json"));
+  EXPECT_EQ(both.at("rows").size(), 2u);
+  o.only = {"nope"};
+  EXPECT_THROW(run_experiment(tiny(), o), InputError);
+  fs::remove_all(d);
+}
+
+TEST(Experiment, ALearnedModelNeedsTheLibtorchBuild) {
+  if (built_with_training()) GTEST_SKIP() << "this build has libtorch: the learned model runs in the tests above";
+  const fs::path d = testing::temp_dir("experiment_notorch");
+  try {
+    run_experiment(parse_experiment_config(testing::tiny_experiment_config(true), "tiny.json"), options_for(d));
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("model 'covernet_eps8' (kind covernet): this build of covernet has no libtorch"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(d / "stages" / "data.done.json"));  // refused before any work
+  fs::remove_all(d);
+}
+
+TEST(Experiment, NuscenesDataNeedsAnExistingDataroot) {
+  json j = testing::tiny_experiment_config(false);
+  j["data"] = {{"source", "nuscenes"}, {"version", "v1.0-mini"}, {"train_split", "mini_train"}, {"val_split", "mini_val"}};
+  const ExperimentConfig c = parse_experiment_config(j, "mini.json");
+  const fs::path d = testing::temp_dir("experiment_nodata");
+  try {
+    run_experiment(c, options_for(d));
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("data.dataroot: not given"), std::string::npos) << e.what();
+  }
+  ExperimentOptions o = options_for(d);
+  o.dataroot_override = d / "missing";
+  EXPECT_THROW(run_experiment(c, o), InputError);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace covernet::experiment
