@@ -10,4 +10,5 @@ covernet_test(data
           map_expansion_test.cpp
           futures_test.cpp
           helper_json_test.cpp
+          parser_fuzz_test.cpp
   DEPS covernet::data)

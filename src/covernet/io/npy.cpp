@@ -29,7 +29,9 @@ struct Header {
 // {'descr': '<f4', 'fortran_order': False, 'shape': (3, 12, 2), }
 class HeaderParser {
  public:
-  HeaderParser(std::string_view text, const std::string& file) : text_(text), file_(file) {}
+  // `offset`: where the header text starts in the file (for messages).
+  HeaderParser(std::string_view text, const std::string& file, std::size_t offset)
+      : text_(text), file_(file), offset_(offset) {}
 
   Header parse() {
     Header header;
@@ -63,7 +65,8 @@ class HeaderParser {
 
  private:
   [[noreturn]] void fail(const std::string& what) const {
-    throw InputError(located(file_, "not a valid .npy header (" + what + ")"));
+    throw InputError(located(file_, "not a valid .npy header (" + what + " at byte " +
+                                        std::to_string(offset_ + pos_) + ")"));
   }
   void skip_space() {
     while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t')) ++pos_;
@@ -114,6 +117,7 @@ class HeaderParser {
   std::string_view text_;
   std::size_t pos_ = 0;
   const std::string& file_;
+  std::size_t offset_;
 };
 
 std::size_t element_count(const std::vector<std::size_t>& shape) {
@@ -160,7 +164,7 @@ RawArray parse_raw(std::string_view b, const std::string& file) {
   if (header_start + header_len > b.size()) {
     throw InputError(located(file, "truncated .npy header"));
   }
-  raw.header = HeaderParser(b.substr(header_start, header_len), file).parse();
+  raw.header = HeaderParser(b.substr(header_start, header_len), file, header_start).parse();
   raw.offset = header_start + header_len;
   const std::string& descr = raw.header.descr;
   if (descr == "<f4") {

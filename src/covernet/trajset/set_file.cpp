@@ -1,6 +1,7 @@
 #include "covernet/trajset/set_file.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "covernet/core/error.hpp"
@@ -14,6 +15,20 @@ using nlohmann::json;
 
 constexpr const char* kFormat = "covernet.dynamic_set";
 constexpr int kVersion = 1;
+
+// nlohmann refuses a number beyond a double with out_of_range.406 ("number overflow
+// parsing '1e400'"), which carries no offset: find the number in the text.
+std::string number_overflow(const std::string& text, const std::exception& e) {
+  const std::string what = e.what();
+  const auto a = what.find('\''), b = what.rfind('\'');
+  std::string at;
+  if (a != std::string::npos && b > a + 1) {
+    const std::string literal = what.substr(a + 1, b - a - 1);
+    if (const auto byte = text.find(literal); byte != std::string::npos) at = " near byte " + std::to_string(byte);
+    return "number " + literal + at + " is beyond the range of a double";
+  }
+  return std::string("a number beyond the range of a double: ") + what;
+}
 
 json profile_json(const ControlProfile& p) {
   const bool lateral = p.input == SteeringInput::kLateralAccel;
@@ -48,6 +63,17 @@ class Reader {
     if (!v.is_number()) fail(name(field, key), "is not a number");
     const double d = v.get<double>();
     if (!std::isfinite(d)) fail(name(field, key), "is not finite");
+    return d;
+  }
+  // A number with |value| <= limit (a physical bound, so that materialising stays finite).
+  double bounded(const json& object, const std::string& key, const std::string& field, double limit,
+                 const char* unit) const {
+    const double d = number(object, key, field);
+    if (!(std::abs(d) <= limit)) {
+      char text[64];
+      std::snprintf(text, sizeof text, "%.17g is beyond +-%g %s", d, limit, unit);
+      fail(name(field, key), text);
+    }
     return d;
   }
   std::string text(const json& object, const std::string& key, const std::string& field) const {
@@ -102,6 +128,8 @@ DynamicSet read_dynamic_set(const std::filesystem::path& path) {
     doc = json::parse(text);
   } catch (const json::parse_error& e) {
     throw InputError(located(where, std::string("not valid JSON: ") + e.what()));
+  } catch (const json::out_of_range& e) {
+    throw InputError(located(where, number_overflow(text, e)));
   }
   const Reader r(where);
   if (r.text(doc, "format", "") != kFormat) r.fail("format", "is not \"" + std::string(kFormat) + "\"");
@@ -116,20 +144,29 @@ DynamicSet read_dynamic_set(const std::filesystem::path& path) {
   if (r.text(m, "name", "model") != "kinematic_bicycle") r.fail("model.name", "is not kinematic_bicycle");
   if (r.text(m, "integration", "model") != "rk4") r.fail("model.integration", "is not rk4");
   BicycleModelOptions& b = set.model.bicycle;
-  b.wheelbase_m = r.number(m, "wheelbase_m", "model");
-  b.dt_s = r.number(m, "dt_s", "model");
+  // Physical bounds (beyond them no vehicle, and a simulation overflows to inf/NaN):
+  // wheelbase <= 100 m, dt <= 60 s, |accelerations| <= 100 m/s^2, |steer| <= pi/2,
+  // lateral speed floor in [1e-3, 1e3] m/s (tan(steer) divides by its square).
+  b.wheelbase_m = r.bounded(m, "wheelbase_m", "model", 100.0, "m");
+  b.dt_s = r.bounded(m, "dt_s", "model", 60.0, "s");
   const double horizon = r.number(m, "horizon", "model");
   if (horizon < 1 || horizon > 1e6 || horizon != std::floor(horizon)) r.fail("model.horizon", "is not a count >= 1");
   b.horizon = static_cast<std::size_t>(horizon);
   b.step_s = r.number(m, "step_s", "model");
   b.max_steer_rad = r.number(m, "max_steer_rad", "model");
-  b.lateral_speed_floor_mps = r.number(m, "lateral_speed_floor_mps", "model");
+  b.lateral_speed_floor_mps = r.bounded(m, "lateral_speed_floor_mps", "model", 1e3, "m/s");
+  if (!(b.lateral_speed_floor_mps >= 1e-3)) r.fail("model.lateral_speed_floor_mps", "is below 0.001 m/s");
   const double per_octave = r.number(m, "speed_knots_per_octave", "model");
   if (per_octave != std::floor(per_octave) || per_octave < 1 || per_octave > 4096) {
     r.fail("model.speed_knots_per_octave", "is not a power of two in [1, 4096]");
   }
   set.model.speed_knots_per_octave = static_cast<int>(per_octave);
   if (const std::string p = set.model.validate(); !p.empty()) r.fail("model", p);
+  // Materialising simulates about horizon * dt_s / step_s sub-steps per profile: bounded
+  // so that a file cannot ask for a practically endless simulation.
+  if (static_cast<double>(b.horizon) * std::ceil(b.dt_s / b.step_s) > 1e7) {
+    r.fail("model", "horizon * dt_s / step_s is more than 1e7 sub-steps per trajectory");
+  }
 
   const json& profiles = r.at(doc, "profiles", "");
   if (!profiles.is_array()) r.fail("profiles", "is not an array");
@@ -146,8 +183,11 @@ DynamicSet read_dynamic_set(const std::filesystem::path& path) {
     if (!segments.is_array()) r.fail(field + ".segments", "is not an array");
     for (std::size_t s = 0; s < segments.size(); ++s) {
       const std::string sf = field + ".segments[" + std::to_string(s) + "]";
-      p.segments.push_back({r.number(segments[s], "until_s", sf), r.number(segments[s], steer_key, sf),
-                            r.number(segments[s], "accel_mps2", sf)});
+      const bool lateral = p.input == SteeringInput::kLateralAccel;
+      p.segments.push_back({r.number(segments[s], "until_s", sf),
+                            r.bounded(segments[s], steer_key, sf, lateral ? 100.0 : 1.5707963267948966,
+                                      lateral ? "m/s^2" : "rad"),
+                            r.bounded(segments[s], "accel_mps2", sf, 100.0, "m/s^2")});
     }
     if (const std::string problem = p.validate(); !problem.empty()) r.fail(field, problem);
     set.profiles.push_back(std::move(p));
@@ -155,13 +195,18 @@ DynamicSet read_dynamic_set(const std::filesystem::path& path) {
 
   const json& fixed = r.at(doc, "fixed", "");
   if (!fixed.is_array()) r.fail("fixed", "is not an array");
+  // Every trajectory's length is checked before reserving: the horizon comes from the
+  // file (up to 1e6), and F empty lists must not reserve F * horizon points.
+  for (std::size_t k = 0; k < fixed.size(); ++k) {
+    if (!fixed[k].is_array() || fixed[k].size() != b.horizon) {
+      r.fail("fixed[" + std::to_string(k) + "]",
+             "is not a list of " + std::to_string(b.horizon) + " points (the model's horizon)");
+    }
+  }
   std::vector<float> xy;
   xy.reserve(fixed.size() * b.horizon * 2);
   for (std::size_t k = 0; k < fixed.size(); ++k) {
     const std::string field = "fixed[" + std::to_string(k) + "]";
-    if (!fixed[k].is_array() || fixed[k].size() != b.horizon) {
-      r.fail(field, "is not a list of " + std::to_string(b.horizon) + " points (the model's horizon)");
-    }
     for (std::size_t t = 0; t < b.horizon; ++t) {
       const json& point = fixed[k][t];
       if (!point.is_array() || point.size() != 2 || !point[0].is_number() || !point[1].is_number()) {

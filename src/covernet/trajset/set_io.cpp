@@ -9,6 +9,10 @@
 
 namespace covernet::trajset {
 
+namespace {
+constexpr std::size_t kMaxPicklePoints = std::size_t{1} << 25;  // 256 MiB of float32 (x, y)
+}  // namespace
+
 TrajectorySet read_trajectory_set(const std::filesystem::path& path) {
   const std::string ext = path.extension().string();
   if (ext == ".npy") return read_trajectory_set_npy(path);
@@ -42,7 +46,16 @@ TrajectorySet read_trajectory_set_pickle(const std::filesystem::path& path) {
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const std::string rec = "trajectory " + std::to_string(i);
     const io::PickleList& points = list_at(*rows[i], rec);
-    if (i == 0) horizon = points.size();
+    if (i == 0) {
+      horizon = points.size();
+      // The pickle memo lets every row be one shared list, so K * T is not bounded by
+      // the file's size: cap it (the published sets hold 26 472 points).
+      if (static_cast<double>(rows.size()) * static_cast<double>(horizon) > kMaxPicklePoints) {
+        throw InputError(located(file, std::to_string(rows.size()) + " trajectories of " + std::to_string(horizon) +
+                                           " points: more than " + std::to_string(kMaxPicklePoints) +
+                                           " points in all"));
+      }
+    }
     if (points.size() != horizon || horizon == 0) {
       throw InputError(located(file, rec + " has " + std::to_string(points.size()) +
                                          " points, trajectory 0 has " + std::to_string(horizon)));

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <charconv>
 #include <cstdio>
+#include <cstdlib>
 
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
@@ -316,7 +317,11 @@ class RecordScanner {
     }
     const auto r = std::from_chars(start, p_, d);
     if (r.ec == std::errc::result_out_of_range) {
-      d = start[0] == '-' ? -HUGE_VAL : HUGE_VAL;  // rejected later as non-finite where read
+      // Beyond a double's range: an overflow becomes +-inf (rejected later as non-finite
+      // where read), an underflow (1e-400) +-0 or a subnormal, as strtod rounds it.
+      // from_chars leaves `d` untouched in both cases and cannot tell them apart.
+      const std::string text(start, p_);
+      d = std::strtod(text.c_str(), nullptr);
     } else if (r.ec != std::errc()) {
       syntax("invalid number");
     }

@@ -2,9 +2,11 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "covernet/core/error.hpp"
+#include "covernet/core/safe_name.hpp"
 #include "covernet/io/atomic_file.hpp"
 
 namespace covernet::data::nuscenes {
@@ -22,6 +24,32 @@ constexpr std::array<std::string_view, kMapLayerCount> kLayerNames = {
 // A grid cell of 20 m: about a lane's width times a few, so a raster's 50 m x 50 m view
 // touches ~9 cells and a lane polygon a handful.
 constexpr double kCellSizeM = 20.0;
+
+// Bounds on what a map file may hold. Beyond them nothing is a real map, and the
+// geometry downstream (metres to pixels, discretisation counts) would overflow.
+constexpr double kMaxAbsCoordinateM = 1e6;  // 1000 km from the origin; nuScenes maps span < 4 km
+constexpr double kMaxSegmentLengthM = 1e4;  // one arcline segment; nuScenes' are ~1 m
+constexpr double kMinRadiusM = 1e-3;        // an arcline radius (nuScenes' smallest ~5 m)
+
+std::string shown(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// nlohmann refuses a number beyond a double with out_of_range.406 ("number overflow
+// parsing '1e400'"), which carries no offset: find the number in the text.
+std::string number_overflow(const std::string& text, const std::exception& e) {
+  const std::string what = e.what();
+  const auto a = what.find('\''), b = what.rfind('\'');
+  std::string at;
+  if (a != std::string::npos && b > a + 1) {
+    const std::string literal = what.substr(a + 1, b - a - 1);
+    if (const auto byte = text.find(literal); byte != std::string::npos) at = " near byte " + std::to_string(byte);
+    return "number " + literal + at + " is beyond the range of a double";
+  }
+  return std::string("a number beyond the range of a double: ") + what;
+}
 
 // Messages "<file>: <what>: <problem>".
 class Where {
@@ -47,6 +75,14 @@ class Where {
     if (!std::isfinite(x)) fail(record, std::string(what) + " is not finite");
     return x;
   }
+  // A coordinate in metres: finite and within kMaxAbsCoordinateM of the origin.
+  double coordinate(const json& v, const std::string& record, const char* what) const {
+    const double x = number(v, record, what);
+    if (std::abs(x) > kMaxAbsCoordinateM) {
+      fail(record, std::string(what) + " = " + shown(x) + " is farther than 1e6 m from the map origin");
+    }
+    return x;
+  }
   std::vector<std::string> strings(const json& rec, const char* key, const std::string& record) const {
     const json& v = field(rec, key, record);
     if (!v.is_array()) fail(record, std::string("field '") + key + "' is not a list");
@@ -64,6 +100,11 @@ class Where {
                                           "' is missing (v1.3 has every layer; an empty one is [])"));
     }
     return *it;
+  }
+  const json& list_layer(const json& doc, std::string_view name) const {
+    const json& layer = this->layer(doc, name);
+    if (!layer.is_array()) throw InputError(located(file_, "layer '" + std::string(name) + "' is not a list"));
+    return layer;
   }
 
  private:
@@ -146,7 +187,9 @@ bool polygon_intersects_box(const MapPolygon& polygon, const Box& box) {
 }
 
 MapExpansion MapExpansion::load(const fs::path& dataroot, const std::string& map_name) {
-  return load(dataroot / "maps" / "expansion" / (map_name + ".json"));
+  // The name comes from log.json's location: it must not leave maps/expansion/.
+  const std::string stem = safe_file_stem(map_name, "map name", (dataroot / "maps" / "expansion").string());
+  return load(dataroot / "maps" / "expansion" / (stem + ".json"));
 }
 
 MapExpansion MapExpansion::load(const fs::path& json_path) {
@@ -159,6 +202,8 @@ MapExpansion MapExpansion::load(const fs::path& json_path) {
       doc = json::parse(text);
     } catch (const json::parse_error& e) {
       throw InputError(located(file, "malformed JSON near byte " + std::to_string(e.byte)));
+    } catch (const json::out_of_range& e) {
+      throw InputError(located(file, number_overflow(text, e)));
     }
   }
   if (!doc.is_object()) throw InputError(located(file, "expected a map expansion object"));
@@ -169,19 +214,19 @@ MapExpansion MapExpansion::load(const fs::path& json_path) {
     throw InputError(located(file, "map version " + m.version_ + " is outdated: v1.3 or later is required"));
   }
   if (const auto it = doc.find("canvas_edge"); it != doc.end() && it->is_array() && it->size() == 2) {
-    m.canvas_edge_m_ = {where.number((*it)[0], "canvas_edge", "x"), where.number((*it)[1], "canvas_edge", "y")};
+    m.canvas_edge_m_ = {where.coordinate((*it)[0], "canvas_edge", "x"), where.coordinate((*it)[1], "canvas_edge", "y")};
   }
 
   // Nodes.
   std::unordered_map<std::string, Vec2> nodes;
   {
-    const json& layer = where.layer(doc, "node");
+    const json& layer = where.list_layer(doc, "node");
     nodes.reserve(layer.size());
     for (std::size_t i = 0; i < layer.size(); ++i) {
       const std::string rec = record_name("node", layer[i], i);
       const std::string token = where.text(layer[i], "token", rec);
-      nodes[token] = {where.number(where.field(layer[i], "x", rec), rec, "x"),
-                      where.number(where.field(layer[i], "y", rec), rec, "y")};
+      nodes[token] = {where.coordinate(where.field(layer[i], "x", rec), rec, "x"),
+                      where.coordinate(where.field(layer[i], "y", rec), rec, "y")};
     }
   }
   const auto resolve_nodes = [&](const std::vector<std::string>& tokens, const std::string& rec) {
@@ -198,7 +243,7 @@ MapExpansion MapExpansion::load(const fs::path& json_path) {
   // Polygons and lines.
   std::unordered_map<std::string, std::uint32_t> polygon_index, line_index;
   {
-    const json& layer = where.layer(doc, "polygon");
+    const json& layer = where.list_layer(doc, "polygon");
     for (std::size_t i = 0; i < layer.size(); ++i) {
       const std::string rec = record_name("polygon", layer[i], i);
       MapPolygon p;
@@ -226,7 +271,7 @@ MapExpansion MapExpansion::load(const fs::path& json_path) {
     }
   }
   {
-    const json& layer = where.layer(doc, "line");
+    const json& layer = where.list_layer(doc, "line");
     for (std::size_t i = 0; i < layer.size(); ++i) {
       const std::string rec = record_name("line", layer[i], i);
       MapLine l;
@@ -292,19 +337,22 @@ MapExpansion MapExpansion::load(const fs::path& json_path) {
         for (const auto& [key, pose] : {std::pair{"start_pose", &a.start_pose}, std::pair{"end_pose", &a.end_pose}}) {
           const json& v = where.field(p, key, rec);
           if (!v.is_array() || v.size() != 3) where.fail(rec, std::string("field '") + key + "' is not [x, y, yaw]");
-          *pose = {{where.number(v[0], rec, key), where.number(v[1], rec, key)}, where.number(v[2], rec, key)};
+          *pose = {{where.coordinate(v[0], rec, key), where.coordinate(v[1], rec, key)}, where.number(v[2], rec, key)};
         }
         a.shape = where.text(p, "shape", rec);
         if (a.shape.size() != 3 || a.shape.find_first_not_of("LRS") != std::string::npos) {
           where.fail(rec, "shape '" + a.shape + "' is not three of L, R, S");
         }
         a.radius_m = where.number(where.field(p, "radius", rec), rec, "radius");
-        if (!(a.radius_m > 0.0)) where.fail(rec, "radius " + std::to_string(a.radius_m) + " is not > 0");
+        if (!(a.radius_m >= kMinRadiusM)) where.fail(rec, "radius " + shown(a.radius_m) + " is not >= 0.001 m");
         const json& lengths = where.field(p, "segment_length", rec);
         if (!lengths.is_array() || lengths.size() != 3) where.fail(rec, "field 'segment_length' is not 3 lengths");
         for (int k = 0; k < 3; ++k) {
           a.segment_length_m[k] = where.number(lengths[k], rec, "segment_length");
           if (a.segment_length_m[k] < 0.0) where.fail(rec, "segment_length is negative");
+          if (a.segment_length_m[k] > kMaxSegmentLengthM) {
+            where.fail(rec, "segment_length " + shown(a.segment_length_m[k]) + " is longer than 10 km");
+          }
         }
         paths.push_back(std::move(a));
       }

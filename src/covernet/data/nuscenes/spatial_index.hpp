@@ -46,6 +46,9 @@ class GridIndex {
   std::int64_t nx_ = 0, ny_ = 0;
   // CSR: elements of cell c are items_[begin_[c] .. begin_[c + 1]).
   std::vector<std::uint32_t> begin_, items_;
+  // Elements whose box covers more than kMaxCellsPerBox cells: tested on every query
+  // instead of being registered in each cell (bounded memory for any input).
+  std::vector<std::uint32_t> large_;
 };
 
 }  // namespace covernet::data::nuscenes

@@ -18,12 +18,28 @@ constexpr std::size_t kNumInTrainVal = 200;  // the devkit's NUM_IN_TRAIN_VAL
 
 fs::path prediction_dir(const fs::path& dataroot) { return dataroot / "maps" / "prediction"; }
 
+// nlohmann refuses a number beyond a double with out_of_range.406 ("number overflow
+// parsing '1e400'"), which carries no offset: find the number in the text.
+std::string number_overflow(const std::string& text, const std::exception& e) {
+  const std::string what = e.what();
+  const auto a = what.find('\''), b = what.rfind('\'');
+  std::string at;
+  if (a != std::string::npos && b > a + 1) {
+    const std::string literal = what.substr(a + 1, b - a - 1);
+    if (const auto byte = text.find(literal); byte != std::string::npos) at = " near byte " + std::to_string(byte);
+    return "number " + literal + at + " is beyond the range of a double";
+  }
+  return std::string("a number beyond the range of a double: ") + what;
+}
+
 json parse_json_file(const fs::path& path) {
   const std::string text = io::read_file(path);
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {
     throw InputError(located(path.string(), "malformed JSON near byte " + std::to_string(e.byte)));
+  } catch (const json::out_of_range& e) {
+    throw InputError(located(path.string(), number_overflow(text, e)));
   }
 }
 
@@ -109,8 +125,13 @@ PredictionSplit load_prediction_split(const fs::path& dataroot, const std::strin
     for (std::size_t i = 0; i < it->size(); ++i) {
       const json& t = (*it)[i];
       if (!t.is_string() || !is_agent_token(t.get<std::string>())) {
+        // Quoted only when a short string: dumping a nested value would recurse (a
+        // deeply nested one overflows the stack) and a long one would flood the message.
+        const std::string shown = t.is_string() && t.get_ref<const std::string&>().size() <= 80
+                                      ? t.dump()
+                                      : std::string("(a ") + t.type_name() + ")";
         throw InputError(located(path.string(), "scene '" + scene + "': entry " + std::to_string(i) +
-                                                    " " + t.dump() +
+                                                    " " + shown +
                                                     " is not \"<instance>_<sample>\" (32 hex digits each)"));
       }
       split.tokens.push_back(t.get<std::string>());

@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <iostream>
+#include <tuple>
 
 #include "covernet/core/error.hpp"
+#include "covernet/core/safe_name.hpp"
 #include "covernet/data/nuscenes/json_records.hpp"
 
 namespace covernet::data::nuscenes {
@@ -87,6 +91,66 @@ std::array<double, N> fixed(const FlatRecord& r, const char* key) {
   return a;
 }
 
+// Bounds on values read from the tables. Beyond them nothing is a real recording, and
+// downstream arithmetic (timestamp differences, metres to pixels) would overflow.
+constexpr double kMaxAbsCoordinateM = 1e6;  // 1000 km from the map origin; nuScenes maps span < 4 km
+constexpr double kMaxSizeM = 1e3;           // a box edge; the largest nuScenes objects are ~20 m
+constexpr std::int64_t kMaxTimestampUs = std::int64_t{1} << 53;  // ~year 2255; exact as a double
+// How far a rotation quaternion's norm may be from 1 (nuScenes: ~1e-16; float32 writers
+// ~1e-7). A corrupted one (a flipped exponent bit, a truncated digit) is farther.
+constexpr double kQuaternionNormTolerance = 1e-2;
+
+std::string shown(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// Global x, y, z (or any coordinates): finite and within kMaxAbsCoordinateM.
+template <std::size_t N>
+std::array<double, N> coordinates(const FlatRecord& r, const char* key) {
+  const std::array<double, N> a = fixed<N>(r, key);
+  for (double v : a) {
+    if (std::abs(v) > kMaxAbsCoordinateM) {
+      r.fail(key, "holds " + shown(v) + ", farther than 1e6 m from the map origin");
+    }
+  }
+  return a;
+}
+
+// width, length, height in metres, each in [0, kMaxSizeM].
+std::array<double, 3> box_size(const FlatRecord& r, const char* key) {
+  const std::array<double, 3> a = fixed<3>(r, key);
+  for (double v : a) {
+    if (!(v >= 0.0 && v <= kMaxSizeM)) r.fail(key, "holds " + shown(v) + ", not a size in [0, 1000] m");
+  }
+  return a;
+}
+
+// [w, x, y, z] of norm 1 (within kQuaternionNormTolerance).
+std::array<double, 4> rotation(const FlatRecord& r, const char* key) {
+  const std::array<double, 4> q = fixed<4>(r, key);
+  if (q[0] == 0 && q[1] == 0 && q[2] == 0 && q[3] == 0) r.fail(key, "is the zero quaternion");
+  // hypot-like scaling so that 1e200 or 1e-200 components give their true norm.
+  const double big = std::max({std::abs(q[0]), std::abs(q[1]), std::abs(q[2]), std::abs(q[3])});
+  double sum = 0.0;
+  for (double v : q) sum += (v / big) * (v / big);
+  const double norm = big * std::sqrt(sum);
+  if (!(std::abs(norm - 1.0) <= kQuaternionNormTolerance)) {
+    r.fail(key, "has norm " + shown(norm) + "; a rotation quaternion has norm 1");
+  }
+  return q;
+}
+
+// Microseconds since the Unix epoch, in [0, 2^53].
+std::int64_t timestamp(const FlatRecord& r, const char* key) {
+  const std::int64_t t = r.integer(key);
+  if (t < 0 || t > kMaxTimestampUs) {
+    r.fail(key, std::to_string(t) + " is not a timestamp in [0, 2^53] microseconds");
+  }
+  return t;
+}
+
 std::uint32_t count(const FlatRecord& r, const char* key) {
   const std::int64_t n = r.integer(key);
   if (n < 0 || n > 0xFFFFFFFFll) r.fail(key, "is not a count");
@@ -122,7 +186,11 @@ Tables Tables::load(const fs::path& dataroot, const std::string& version,
     const TableFile f = table_file(dir, "log");
     Timer timer(show, f);
     read_json_records(f.path, f.table, [&](const FlatRecord& r) {
-      t.log.push_back({r.token("token"), r.text("location"), r.text_or("date_captured", "")});
+      // The location names the map, and maps/expansion/<location>.json is read: it must
+      // be a plain file name.
+      const std::string location =
+          safe_file_stem(r.text("location"), "field 'location' (a map name)", r.where());
+      t.log.push_back({r.token("token"), location, r.text_or("date_captured", "")});
     });
     log_index = index_tokens(f, t.log);
     timer.done(t.log.size());
@@ -169,7 +237,7 @@ Tables Tables::load(const fs::path& dataroot, const std::string& version,
     read_json_records(sample_file.path, sample_file.table, [&](const FlatRecord& r) {
       SampleRecord s;
       s.token = r.token("token");
-      s.timestamp_us = r.integer("timestamp");
+      s.timestamp_us = timestamp(r, "timestamp");
       sample_links.push_back({r.link("scene_token"), r.link("prev"), r.link("next")});
       t.sample.push_back(s);
     });
@@ -182,6 +250,22 @@ Tables Tables::load(const fs::path& dataroot, const std::string& version,
                        "sample", true);
       s.next = resolve(sample_file, i, s.token, "next", sample_links[i][2], t.sample_index_,
                        "sample", true);
+    }
+    // prev strictly earlier, next strictly later: the chains have no cycles, so walking
+    // them (the helper's past and future) always ends.
+    for (std::size_t i = 0; i < t.sample.size(); ++i) {
+      const SampleRecord& s = t.sample[i];
+      for (const auto& [field, other, later] : {std::tuple{"prev", s.prev, false}, std::tuple{"next", s.next, true}}) {
+        if (other == kNoRecord) continue;
+        const std::int64_t there = t.sample[other].timestamp_us;
+        if (later ? there <= s.timestamp_us : there >= s.timestamp_us) {
+          throw InputError(located(sample_file.record(i, s.token),
+                                   std::string("field '") + field + "' links sample " + t.sample[other].token.str() +
+                                       " of timestamp " + std::to_string(there) + ", not " +
+                                       (later ? "later" : "earlier") + " than this sample's " +
+                                       std::to_string(s.timestamp_us)));
+        }
+      }
     }
     for (std::size_t i = 0; i < t.scene.size(); ++i) {
       SceneRecord& s = t.scene[i];
@@ -221,12 +305,9 @@ Tables Tables::load(const fs::path& dataroot, const std::string& version,
                          t.sample_index_, "sample", false);
       a.instance = resolve(ann_file, r.index(), a.token, "instance_token",
                            r.token("instance_token"), t.instance_index_, "instance", false);
-      a.translation = fixed<3>(r, "translation");
-      a.size_m = fixed<3>(r, "size");
-      a.rotation = fixed<4>(r, "rotation");
-      if (a.rotation[0] == 0 && a.rotation[1] == 0 && a.rotation[2] == 0 && a.rotation[3] == 0) {
-        r.fail("rotation", "is the zero quaternion");
-      }
+      a.translation = coordinates<3>(r, "translation");
+      a.size_m = box_size(r, "size");
+      a.rotation = rotation(r, "rotation");
       ann_links.push_back({r.link("prev"), r.link("next")});
       t.sample_annotation.push_back(a);
     });
@@ -247,6 +328,19 @@ Tables Tables::load(const fs::path& dataroot, const std::string& version,
                                        " of another instance"));
         }
       }
+      // As for samples: prev in an earlier sample, next in a later one (no cycles).
+      const std::int64_t now_us = t.sample[a.sample].timestamp_us;
+      for (const auto& [field, other, later] : {std::tuple{"prev", a.prev, false}, std::tuple{"next", a.next, true}}) {
+        if (other == kNoRecord) continue;
+        const std::int64_t there = t.sample[t.sample_annotation[other].sample].timestamp_us;
+        if (later ? there <= now_us : there >= now_us) {
+          throw InputError(located(ann_file.record(i, a.token),
+                                   std::string("field '") + field + "' links annotation " +
+                                       t.sample_annotation[other].token.str() + " of a sample at " +
+                                       std::to_string(there) + ", not " + (later ? "later" : "earlier") +
+                                       " than this annotation's sample at " + std::to_string(now_us)));
+        }
+      }
     }
     for (std::size_t i = 0; i < t.instance.size(); ++i) {
       InstanceRecord& s = t.instance[i];
@@ -262,8 +356,8 @@ Tables Tables::load(const fs::path& dataroot, const std::string& version,
     const TableFile f = table_file(dir, "ego_pose");
     Timer timer(show, f);
     read_json_records(f.path, f.table, [&](const FlatRecord& r) {
-      t.ego_pose.push_back({r.token("token"), r.integer("timestamp"), fixed<3>(r, "translation"),
-                            fixed<4>(r, "rotation")});
+      t.ego_pose.push_back({r.token("token"), timestamp(r, "timestamp"), coordinates<3>(r, "translation"),
+                            rotation(r, "rotation")});
     });
     timer.done(t.ego_pose.size());
   }
