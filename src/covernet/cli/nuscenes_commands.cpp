@@ -80,6 +80,8 @@ std::vector<std::string> selected_tokens(const ns::PredictionSplit& split, const
     listed = json::parse(io::read_file(tokens_file));
   } catch (const json::parse_error& e) {
     throw InputError(located(tokens_file, "malformed JSON near byte " + std::to_string(e.byte)));
+  } catch (const json::out_of_range& e) {  // e.g. a number beyond a double's range (1e400)
+    throw InputError(located(tokens_file, std::string("malformed JSON: ") + e.what()));
   }
   std::vector<std::string> out;
   if (listed.is_array()) {
