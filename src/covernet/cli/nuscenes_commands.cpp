@@ -20,6 +20,7 @@
 #include "covernet/data/nuscenes/split.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "covernet/io/json_file.hpp"
 #include "covernet/io/npy.hpp"
 
 namespace covernet::cli {
@@ -75,13 +76,14 @@ int run_info(const DatasetArgs& a) {
 // The tokens to process: the split's, or those of --tokens (each must be in the split).
 std::vector<std::string> selected_tokens(const ns::PredictionSplit& split, const std::string& tokens_file) {
   if (tokens_file.empty()) return split.tokens;
+  const std::string text = io::read_file(tokens_file);
   json listed;
   try {
-    listed = json::parse(io::read_file(tokens_file));
+    listed = json::parse(text);
   } catch (const json::parse_error& e) {
     throw InputError(located(tokens_file, "malformed JSON near byte " + std::to_string(e.byte)));
   } catch (const json::out_of_range& e) {  // e.g. a number beyond a double's range (1e400)
-    throw InputError(located(tokens_file, std::string("malformed JSON: ") + e.what()));
+    throw InputError(located(tokens_file, io::json_number_overflow_message(text, e)));
   }
   std::vector<std::string> out;
   if (listed.is_array()) {

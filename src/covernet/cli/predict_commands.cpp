@@ -101,30 +101,6 @@ int run_predict(const PredictArgs& a) {
   return 0;
 }
 
-// The devkit's drivable area of a map from its expansion file's drivable_area polygons,
-// in the devkit's drawing order. The devkit hard-codes the extent of the four nuScenes
-// maps (equal to their files' canvas_edge); any other map (a synthetic world) uses its
-// own file's canvas_edge, the same rule.
-std::unique_ptr<eval::PolygonDrivableArea> load_drivable_area(const std::string& dataroot, const std::string& map) {
-  const auto expansion = ns::MapExpansion::load(dataroot, map);
-  auto extent = eval::devkit_map_extent(map);
-  if (!extent) {
-    const auto [width_m, height_m] = expansion.canvas_edge_m();
-    if (!(width_m > 0.0) || !(height_m > 0.0)) {
-      throw InputError("map '" + map + "': not one of the four nuScenes maps and its expansion file has no " +
-                       "positive canvas_edge to take the extent from (use --no-off-road)");
-    }
-    extent = eval::MapExtent{width_m, height_m};
-  }
-  std::vector<eval::DrivablePolygon> polygons;
-  for (const auto& e : expansion.elements(ns::MapLayer::kDrivableArea)) {
-    for (std::uint32_t i : e.polygons) {
-      polygons.push_back({expansion.polygons()[i].exterior, expansion.polygons()[i].holes});
-    }
-  }
-  return std::make_unique<eval::PolygonDrivableArea>(std::move(polygons), *extent);
-}
-
 int run_evaluate(const EvaluateArgs& a) {
   check_output_path(a.out, "--out");
   const auto start = std::chrono::steady_clock::now();
@@ -151,7 +127,7 @@ int run_evaluate(const EvaluateArgs& a) {
   if (!a.no_off_road) {
     lookup = [&](const std::string& map) -> const eval::DrivableArea* {
       auto& slot = areas[map];
-      if (!slot) slot = load_drivable_area(a.dataroot, map);
+      if (!slot) slot = eval::load_polygon_drivable_area(a.dataroot, map, "use --no-off-road");
       return slot.get();
     };
   }

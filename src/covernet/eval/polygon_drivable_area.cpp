@@ -5,6 +5,7 @@
 #include <string>
 
 #include "covernet/core/error.hpp"
+#include "covernet/data/nuscenes/map_expansion.hpp"
 
 namespace covernet::eval {
 
@@ -125,6 +126,29 @@ bool PolygonDrivableArea::contains(double x_m, double y_m) const {
     if (e >= 0) return e == 1;
   }
   return false;
+}
+
+std::unique_ptr<PolygonDrivableArea> load_polygon_drivable_area(const std::filesystem::path& dataroot,
+                                                                const std::string& map,
+                                                                std::string_view how_to_skip) {
+  namespace ns = data::nuscenes;
+  const auto expansion = ns::MapExpansion::load(dataroot, map);
+  auto extent = devkit_map_extent(map);
+  if (!extent) {
+    const auto [width_m, height_m] = expansion.canvas_edge_m();
+    if (!(width_m > 0.0) || !(height_m > 0.0)) {
+      throw InputError("map '" + map + "': not one of the four nuScenes maps and its expansion file has no " +
+                       "positive canvas_edge to take the extent from (" + std::string(how_to_skip) + ")");
+    }
+    extent = MapExtent{width_m, height_m};
+  }
+  std::vector<DrivablePolygon> polygons;
+  for (const auto& e : expansion.elements(ns::MapLayer::kDrivableArea)) {
+    for (std::uint32_t i : e.polygons) {
+      polygons.push_back({expansion.polygons()[i].exterior, expansion.polygons()[i].holes});
+    }
+  }
+  return std::make_unique<PolygonDrivableArea>(std::move(polygons), *extent);
 }
 
 }  // namespace covernet::eval

@@ -13,6 +13,9 @@
 // the extent but the rounding of the clipped edges).
 
 #include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -60,5 +63,13 @@ class PolygonDrivableArea final : public DrivableArea {
   std::int64_t cell_px_ = 256, grid_cols_ = 0, grid_rows_ = 0;
   std::vector<std::vector<std::uint32_t>> grid_;
 };
+
+// The devkit's drivable area of `map` in `dataroot`: its expansion's drivable_area
+// polygons, with the extent of the four nuScenes maps or, for any other (synthetic) map,
+// its file's canvas_edge. InputError when neither gives a positive extent; the message
+// ends with `how_to_skip` (what the caller's user can do instead).
+std::unique_ptr<PolygonDrivableArea> load_polygon_drivable_area(const std::filesystem::path& dataroot,
+                                                                const std::string& map,
+                                                                std::string_view how_to_skip);
 
 }  // namespace covernet::eval

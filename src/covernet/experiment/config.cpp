@@ -7,7 +7,7 @@
 
 #include "covernet/core/error.hpp"
 #include "covernet/core/safe_name.hpp"
-#include "covernet/io/atomic_file.hpp"
+#include "covernet/io/json_file.hpp"
 
 namespace covernet::experiment {
 
@@ -340,14 +340,7 @@ ExperimentConfig parse_experiment_config(const json& j, const std::string& where
 }
 
 ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
-  const std::string text = io::read_file(path);
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(located(path.string(), std::string("not valid JSON: ") + e.what()));
-  }
-  return parse_experiment_config(j, path.string());
+  return parse_experiment_config(io::read_json_file(path), path.string());
 }
 
 json to_json(const DataConfig& d) {

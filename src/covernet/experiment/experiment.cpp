@@ -10,7 +10,6 @@
 #include <stdexcept>
 
 #include "covernet/core/error.hpp"
-#include "covernet/core/safe_name.hpp"
 #include "covernet/core/progress.hpp"
 #include "covernet/data/nuscenes/futures.hpp"
 #include "covernet/data/nuscenes/map_expansion.hpp"
@@ -70,29 +69,6 @@ std::vector<std::string> thin(const std::vector<std::string>& tokens, std::size_
   out.reserve(max);
   for (std::size_t i = 0; i < max; ++i) out.push_back(tokens[i * tokens.size() / max]);
   return out;
-}
-
-// The devkit's drivable area of a map: its expansion's drivable_area polygons, the
-// extent of the four nuScenes maps or, for any other (synthetic) map, its canvas_edge
-// (the same rule as `covernet evaluate`).
-std::unique_ptr<eval::PolygonDrivableArea> load_drivable_area(const fs::path& dataroot, const std::string& map) {
-  const auto expansion = ns::MapExpansion::load(dataroot, safe_file_stem(map, "map name", dataroot.string()));
-  auto extent = eval::devkit_map_extent(map);
-  if (!extent) {
-    const auto [width_m, height_m] = expansion.canvas_edge_m();
-    if (!(width_m > 0.0) || !(height_m > 0.0)) {
-      throw InputError("map '" + map + "': not one of the four nuScenes maps and its expansion file has no " +
-                       "positive canvas_edge to take the extent from (set evaluation.off_road to false)");
-    }
-    extent = eval::MapExtent{width_m, height_m};
-  }
-  std::vector<eval::DrivablePolygon> polygons;
-  for (const auto& e : expansion.elements(ns::MapLayer::kDrivableArea)) {
-    for (std::uint32_t i : e.polygons) {
-      polygons.push_back({expansion.polygons()[i].exterior, expansion.polygons()[i].holes});
-    }
-  }
-  return std::make_unique<eval::PolygonDrivableArea>(std::move(polygons), *extent);
 }
 
 class Experiment {
@@ -557,7 +533,7 @@ void Experiment::stage_eval(const ModelEntry& m) {
     if (ev.off_road) {
       lookup = [&](const std::string& map) -> const eval::DrivableArea* {
         auto& slot = areas[map];
-        if (!slot) slot = load_drivable_area(data_.dataroot, map);
+        if (!slot) slot = eval::load_polygon_drivable_area(data_.dataroot, map, "set evaluation.off_road to false");
         return slot.get();
       };
     }

@@ -4,26 +4,13 @@
 
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "covernet/io/json_file.hpp"
 
 namespace covernet::predict {
 
 namespace {
 
 using nlohmann::json;
-
-// nlohmann refuses a number beyond a double with out_of_range.406 ("number overflow
-// parsing '1e400'"), which carries no offset: find the number in the text.
-std::string number_overflow(const std::string& text, const std::exception& e) {
-  const std::string what = e.what();
-  const auto a = what.find('\''), b = what.rfind('\'');
-  std::string at;
-  if (a != std::string::npos && b > a + 1) {
-    const std::string literal = what.substr(a + 1, b - a - 1);
-    if (const auto byte = text.find(literal); byte != std::string::npos) at = " near byte " + std::to_string(byte);
-    return "number " + literal + at + " is beyond the range of a double";
-  }
-  return std::string("a number beyond the range of a double: ") + what;
-}
 
 std::string type_of(const json& j) {
   if (j.is_null()) return "null";
@@ -105,7 +92,7 @@ std::vector<Prediction> parse_submission(const std::string& text, const std::str
     }
     throw InputError(located(where, "not valid JSON at byte " + std::to_string(e.byte) + hint + ": " + e.what()));
   } catch (const json::out_of_range& e) {
-    throw InputError(located(where, number_overflow(text, e) + " (predictions must be finite)"));
+    throw InputError(located(where, io::json_number_overflow_message(text, e) + " (predictions must be finite)"));
   }
   if (!root.is_array()) {
     throw InputError(located(where, "the top level is " + type_of(root) +

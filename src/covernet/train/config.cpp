@@ -5,7 +5,7 @@
 #include <type_traits>
 
 #include "covernet/core/error.hpp"
-#include "covernet/io/atomic_file.hpp"
+#include "covernet/io/json_file.hpp"
 #include "covernet/train/train.hpp"
 #include "covernet/train/trainer.hpp"
 
@@ -205,14 +205,7 @@ TrainConfig parse_train_config(const json& j, const std::string& where) {
 }
 
 TrainConfig load_train_config(const std::filesystem::path& path) {
-  const std::string text = io::read_file(path);
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(located(path.string(), std::string("not valid JSON: ") + e.what()));
-  }
-  return parse_train_config(j, path.string());
+  return parse_train_config(io::read_json_file(path), path.string());
 }
 
 json to_json(const TrainConfig& c) {

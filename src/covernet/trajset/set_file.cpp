@@ -6,6 +6,7 @@
 
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "covernet/io/json_file.hpp"
 
 namespace covernet::trajset {
 
@@ -15,20 +16,6 @@ using nlohmann::json;
 
 constexpr const char* kFormat = "covernet.dynamic_set";
 constexpr int kVersion = 1;
-
-// nlohmann refuses a number beyond a double with out_of_range.406 ("number overflow
-// parsing '1e400'"), which carries no offset: find the number in the text.
-std::string number_overflow(const std::string& text, const std::exception& e) {
-  const std::string what = e.what();
-  const auto a = what.find('\''), b = what.rfind('\'');
-  std::string at;
-  if (a != std::string::npos && b > a + 1) {
-    const std::string literal = what.substr(a + 1, b - a - 1);
-    if (const auto byte = text.find(literal); byte != std::string::npos) at = " near byte " + std::to_string(byte);
-    return "number " + literal + at + " is beyond the range of a double";
-  }
-  return std::string("a number beyond the range of a double: ") + what;
-}
 
 json profile_json(const ControlProfile& p) {
   const bool lateral = p.input == SteeringInput::kLateralAccel;
@@ -129,7 +116,7 @@ DynamicSet read_dynamic_set(const std::filesystem::path& path) {
   } catch (const json::parse_error& e) {
     throw InputError(located(where, std::string("not valid JSON: ") + e.what()));
   } catch (const json::out_of_range& e) {
-    throw InputError(located(where, number_overflow(text, e)));
+    throw InputError(located(where, io::json_number_overflow_message(text, e)));
   }
   const Reader r(where);
   if (r.text(doc, "format", "") != kFormat) r.fail("format", "is not \"" + std::string(kFormat) + "\"");

@@ -8,6 +8,7 @@
 #include "covernet/core/error.hpp"
 #include "covernet/core/safe_name.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "covernet/io/json_file.hpp"
 
 namespace covernet::data::nuscenes {
 
@@ -35,20 +36,6 @@ std::string shown(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
-}
-
-// nlohmann refuses a number beyond a double with out_of_range.406 ("number overflow
-// parsing '1e400'"), which carries no offset: find the number in the text.
-std::string number_overflow(const std::string& text, const std::exception& e) {
-  const std::string what = e.what();
-  const auto a = what.find('\''), b = what.rfind('\'');
-  std::string at;
-  if (a != std::string::npos && b > a + 1) {
-    const std::string literal = what.substr(a + 1, b - a - 1);
-    if (const auto byte = text.find(literal); byte != std::string::npos) at = " near byte " + std::to_string(byte);
-    return "number " + literal + at + " is beyond the range of a double";
-  }
-  return std::string("a number beyond the range of a double: ") + what;
 }
 
 // Messages "<file>: <what>: <problem>".
@@ -203,7 +190,7 @@ MapExpansion MapExpansion::load(const fs::path& json_path) {
     } catch (const json::parse_error& e) {
       throw InputError(located(file, "malformed JSON near byte " + std::to_string(e.byte)));
     } catch (const json::out_of_range& e) {
-      throw InputError(located(file, number_overflow(text, e)));
+      throw InputError(located(file, io::json_number_overflow_message(text, e)));
     }
   }
   if (!doc.is_object()) throw InputError(located(file, "expected a map expansion object"));

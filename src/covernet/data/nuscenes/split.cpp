@@ -6,6 +6,7 @@
 #include "covernet/core/error.hpp"
 #include "covernet/data/nuscenes/token.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "covernet/io/json_file.hpp"
 
 namespace covernet::data::nuscenes {
 
@@ -18,20 +19,6 @@ constexpr std::size_t kNumInTrainVal = 200;  // the devkit's NUM_IN_TRAIN_VAL
 
 fs::path prediction_dir(const fs::path& dataroot) { return dataroot / "maps" / "prediction"; }
 
-// nlohmann refuses a number beyond a double with out_of_range.406 ("number overflow
-// parsing '1e400'"), which carries no offset: find the number in the text.
-std::string number_overflow(const std::string& text, const std::exception& e) {
-  const std::string what = e.what();
-  const auto a = what.find('\''), b = what.rfind('\'');
-  std::string at;
-  if (a != std::string::npos && b > a + 1) {
-    const std::string literal = what.substr(a + 1, b - a - 1);
-    if (const auto byte = text.find(literal); byte != std::string::npos) at = " near byte " + std::to_string(byte);
-    return "number " + literal + at + " is beyond the range of a double";
-  }
-  return std::string("a number beyond the range of a double: ") + what;
-}
-
 json parse_json_file(const fs::path& path) {
   const std::string text = io::read_file(path);
   try {
@@ -39,7 +26,7 @@ json parse_json_file(const fs::path& path) {
   } catch (const json::parse_error& e) {
     throw InputError(located(path.string(), "malformed JSON near byte " + std::to_string(e.byte)));
   } catch (const json::out_of_range& e) {
-    throw InputError(located(path.string(), number_overflow(text, e)));
+    throw InputError(located(path.string(), io::json_number_overflow_message(text, e)));
   }
 }
 
