@@ -201,7 +201,15 @@ TEST(LoadSplitSamples, KeepsSamplesWithAFullFutureInSplitOrder) {
     ++k;
   }
   EXPECT_EQ(k, got.samples.size());
-  EXPECT_EQ(load_split_samples(tables, "train", 12, 2).samples.size(), std::min<std::size_t>(2, k));
+  // A cap spreads evenly over the split (sample floor(i * k / max)), not its first samples.
+  ASSERT_GE(k, 6u);
+  const SplitSamples capped = load_split_samples(tables, "train", 12, 3);
+  ASSERT_EQ(capped.samples.size(), 3u);
+  EXPECT_EQ(capped.tokens, split.tokens.size());
+  EXPECT_EQ(capped.short_future, got.short_future);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(capped.samples[i].token(), got.samples[i * k / 3].token()) << i;
+  EXPECT_NE(capped.samples[2].token(), got.samples[2].token());  // not the prefix
+  EXPECT_EQ(load_split_samples(tables, "train", 12, k + 5).samples.size(), k);
   EXPECT_THROW(load_split_samples(tables, "no_such_split", 12, 0), InputError);
 }
 

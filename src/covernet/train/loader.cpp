@@ -211,8 +211,8 @@ SplitSamples load_split_samples(const data::nuscenes::Tables& tables, const std:
   out.tokens = s.tokens.size();
   ns::AgentSampleOptions options;
   options.future_s = horizon_points / 2.0;  // nuScenes keyframes: 2 Hz
+  std::vector<data::AgentSample> eligible;
   for (const std::string& token : s.tokens) {
-    if (max_samples > 0 && out.samples.size() >= max_samples) break;
     data::AgentSample sample = helper.agent_sample(token, options);
     if (sample.future_agent.size() < static_cast<std::size_t>(horizon_points)) {
       ++out.short_future;
@@ -225,8 +225,18 @@ SplitSamples load_split_samples(const data::nuscenes::Tables& tables, const std:
         throw InputError(located(token, "future coordinate is not finite"));
       }
     }
-    out.samples.push_back(std::move(sample));
+    eligible.push_back(std::move(sample));
   }
+  const std::size_t n = eligible.size();
+  if (max_samples == 0 || n <= max_samples) {
+    out.samples = std::move(eligible);
+    return out;
+  }
+  // An even spread over the split, not its first samples: split files list tokens scene by
+  // scene, so a prefix would be a handful of scenes. Element i is floor(i * n / max), which
+  // keeps split order and is strictly increasing because n > max.
+  out.samples.reserve(max_samples);
+  for (std::size_t i = 0; i < max_samples; ++i) out.samples.push_back(std::move(eligible[i * n / max_samples]));
   return out;
 }
 

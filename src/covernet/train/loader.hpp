@@ -112,7 +112,9 @@ std::vector<std::vector<std::size_t>> epoch_batches(std::size_t n, int batch_siz
                                                     int rank = 0, int world_size = 1);
 
 // The agent samples of a prediction split that have a full future of `horizon_points`
-// points (finite coordinates), in split order, at most `max_samples` (0: all).
+// points (finite coordinates), in split order. With max_samples > 0 and more eligible
+// samples than that, an even spread of max_samples of them: eligible sample floor(i*n/max)
+// for i = 0..max-1 (0: all).
 struct SplitSamples {
   std::vector<data::AgentSample> samples;
   std::size_t tokens = 0;         // tokens in the split
