@@ -149,7 +149,9 @@ TEST(ModelTrajectorySet, DynamicSetMaterialisedPerAgentSpeed) {
       EXPECT_NEAR(batch[b][1][t][1].item<float>(), v * time_s + 0.5 * time_s * time_s, 1e-3) << b << " " << t;
     }
     // Left turn: ends left (x < 0) of the straight line when moving.
-    if (v > 0) EXPECT_LT(batch[b][2][11][0].item<float>(), -0.1f);
+    if (v > 0) {
+      EXPECT_LT(batch[b][2][11][0].item<float>(), -0.1f);
+    }
   }
   // Exactly what trajset materialises, element by element.
   const auto direct = trajset::read_dynamic_set(dir / "dyn.json").materialise(2.0);

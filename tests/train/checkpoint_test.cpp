@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <sstream>
+
+#include <torch/torch.h>
 
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
@@ -30,6 +33,62 @@ TEST(Crc32, MatchesTheStandardCheckValue) {
   const std::string a = "12345", b = "6789";
   const auto first = crc32(a);
   EXPECT_EQ(crc32({reinterpret_cast<const std::uint8_t*>(b.data()), b.size()}, first), 0xCBF43926u);
+}
+
+// A zip of one stored entry, built by hand from APPNOTE 6.3: local header, data, central
+// directory header, end record. crc32("hello") = 0x3610a686.
+std::string one_entry_zip(const std::string& name, const std::string& data, std::uint32_t crc, int method = 0) {
+  auto le = [](std::uint64_t v, int bytes) {
+    std::string s;
+    for (int i = 0; i < bytes; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
+    return s;
+  };
+  const auto size = data.size();
+  std::string local = le(0x04034b50, 4) + le(20, 2) + le(0, 2) + le(method, 2) + le(0, 4) + le(crc, 4) + le(size, 4) +
+                      le(size, 4) + le(name.size(), 2) + le(0, 2) + name;
+  std::string central = le(0x02014b50, 4) + le(20, 2) + le(20, 2) + le(0, 2) + le(method, 2) + le(0, 4) + le(crc, 4) +
+                        le(size, 4) + le(size, 4) + le(name.size(), 2) + le(0, 2) + le(0, 2) + le(0, 2) + le(0, 2) +
+                        le(0, 4) + le(0, 4) + name;
+  const std::string body = local + data;
+  const std::string end = le(0x06054b50, 4) + le(0, 2) + le(0, 2) + le(1, 2) + le(1, 2) + le(central.size(), 4) +
+                          le(body.size(), 4) + le(0, 2);
+  return body + central + end;
+}
+
+TEST(ZipArchive, ChecksEveryStoredEntryAgainstItsCrc) {
+  EXPECT_EQ(zip_archive_problem(one_entry_zip("a.txt", "hello", 0x3610a686u)), "");
+  const std::string wrong = zip_archive_problem(one_entry_zip("a.txt", "hellp", 0x3610a686u));
+  EXPECT_NE(wrong.find("zip entry 'a.txt': data CRC-32"), std::string::npos) << wrong;
+  EXPECT_NE(wrong.find("differs from the directory's 0x3610a686"), std::string::npos) << wrong;
+  // Method 8 (deflate, as libtorch writes its code files): "hello" is no deflate stream.
+  EXPECT_NE(zip_archive_problem(one_entry_zip("a.txt", "hello", 0x3610a686u, 8)).find("'a.txt': deflate data damaged"),
+            std::string::npos);
+  EXPECT_NE(zip_archive_problem(one_entry_zip("a.txt", "hello", 0x3610a686u, 12)).find("compression method 12"),
+            std::string::npos);
+  EXPECT_NE(zip_archive_problem("not a zip archive, just some text").find("no zip end-of-central-directory"),
+            std::string::npos);
+  EXPECT_NE(zip_archive_problem("PK").find("shorter than a zip end record"), std::string::npos);
+  // The end record names a directory beyond the archive once the data is cut away.
+  const std::string zip = one_entry_zip("a.txt", "hello", 0x3610a686u);
+  EXPECT_NE(zip_archive_problem(zip.substr(10)), "");
+}
+
+TEST(ZipArchive, AcceptsLibtorchArchivesAndCatchesAChangedTensorByte) {
+  torch::serialize::OutputArchive archive;
+  archive.write("weights", torch::arange(64, torch::kFloat32) + 1000.0f);
+  std::ostringstream out;
+  archive.save_to(out);
+  std::string bytes = out.str();
+  // (Its code files are deflated, the tensors and pickles stored: both kinds pass.)
+  EXPECT_EQ(zip_archive_problem(bytes), "");
+  // The tensor's bytes are stored as they are: find 1000.0f and change it.
+  const float value = 1000.0f;
+  const auto at = bytes.find(std::string(reinterpret_cast<const char*>(&value), sizeof value));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] ^= 1;
+  const std::string problem = zip_archive_problem(bytes);
+  EXPECT_NE(problem.find("data CRC-32"), std::string::npos) << problem;
+  EXPECT_NE(problem.find("/data/0'"), std::string::npos) << problem;  // the tensor's record
 }
 
 TEST(CheckpointFile, RoundTripsAndKeepsThePreviousFile) {

@@ -111,7 +111,7 @@ TEST(TrainConfig, ErrorsNameTheField) {
   j = minimal();
   j["schedule"] = {{"lr_drop_epochs", {25}}};
   EXPECT_NE(error_of(j).find("schedule.lr_drop_epochs[0]"), std::string::npos) << error_of(j);
-  EXPECT_NE(error_of(json::array()).find("cfg.json: expected a JSON object"), std::string::npos);
+  EXPECT_NE(error_of(json::array()).find("cfg.json: the top level must be a JSON object, got []"), std::string::npos);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 
 #include "covernet/core/random.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "../support/spawn.hpp"
 #include "../support/test_paths.hpp"
 #include "tiny_model.hpp"
 
@@ -23,36 +24,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Starts the driver with `args`, extra environment `env`, stdout/stderr to files in `dir`.
 pid_t spawn(const std::vector<std::string>& args, const std::map<std::string, std::string>& env,
             const fs::path& log_stem) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    for (const auto& [k, v] : env) ::setenv(k.c_str(), v.c_str(), 1);
-    if (env.find("WORLD_SIZE") == env.end()) ::unsetenv("WORLD_SIZE");
-    const int out = ::open((log_stem.string() + ".out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = ::open((log_stem.string() + ".err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(out, 1);
-    ::dup2(err, 2);
-    std::vector<char*> argv;
-    std::string exe = COVERNET_TRAIN_DRIVER;
-    argv.push_back(exe.data());
-    std::vector<std::string> copy = args;
-    for (auto& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(exe.c_str(), argv.data());
-    ::_exit(127);
-  }
-  return pid;
+  return covernet::testing::spawn_process(COVERNET_TRAIN_DRIVER, args, env, log_stem);
 }
 
-// Exit code, or -signal when killed.
-int wait_for(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  return WIFSIGNALED(status) ? -WTERMSIG(status) : -1000;
-}
+int wait_for(pid_t pid) { return covernet::testing::wait_for_exit(pid); }
 
 std::vector<torch::Tensor> load_dump(const fs::path& path) {
   std::vector<torch::Tensor> tensors;

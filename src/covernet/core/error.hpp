@@ -10,10 +10,35 @@ namespace covernet {
 // Bad input: a file that is missing, malformed, of the wrong shape or holding values
 // outside their domain; a flag outside its range. The message is complete and meant
 // for the user, e.g. "candidates.npy: element [3, 7, 1] is NaN".
+// Control bytes other than newline and tab are shown as \xNN (see printable_message).
 class InputError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit InputError(const std::string& what);
+  explicit InputError(const char* what) : InputError(std::string(what)) {}
 };
+
+// `text` with control bytes (and DEL) other than '\n' and '\t' written as \xNN. Input
+// quoted into a message may hold any byte: a NUL would end what() early (the config fuzz
+// test found "file: " followed by nothing for a key "\u0000"), an escape sequence would
+// reach the user's terminal.
+inline std::string printable_message(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  static const char* hex = "0123456789abcdef";
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if ((c < 0x20 && c != '\n' && c != '\t') || c == 0x7f) {
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+inline InputError::InputError(const std::string& what) : std::runtime_error(printable_message(what)) {}
 
 // "<where>: <what>" — the one spelling of a located message.
 inline std::string located(const std::string& where, const std::string& what) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 
 #include "covernet/core/error.hpp"
@@ -43,16 +44,16 @@ class Reader {
       if (required) fail(key, "is required (a string)");
       return;
     }
-    if (!v->is_string()) fail(key, "must be a string, got " + v->dump());
+    if (!v->is_string()) fail(key, "must be a string, got " + io::json_excerpt(*v));
     out = v->get<std::string>();
   }
   void number(const std::string& key, double& out, double min, bool min_exclusive = false) {
     const json* v = get(key);
     if (!v) return;
-    if (!v->is_number()) fail(key, "must be a number, got " + v->dump());
+    if (!v->is_number()) fail(key, "must be a number, got " + io::json_excerpt(*v));
     const double x = v->get<double>();
     if (!std::isfinite(x) || (min_exclusive ? !(x > min) : !(x >= min))) {
-      fail(key, v->dump() + " must be " + (min_exclusive ? "> " : ">= ") + format_number(min));
+      fail(key, io::json_excerpt(*v) + " must be " + (min_exclusive ? "> " : ">= ") + format_number(min));
     }
     out = x;
   }
@@ -60,7 +61,14 @@ class Reader {
   void integer(const std::string& key, Int& out, long long min) {
     const json* v = get(key);
     if (!v) return;
-    if (!v->is_number_integer()) fail(key, "must be an integer, got " + v->dump());
+    if (!v->is_number_integer()) fail(key, "must be an integer, got " + io::json_excerpt(*v));
+    // get<long long> would wrap 2^64 - 1 to -1 and static_cast<int> 2^32 + 1 to 1.
+    const long long max = static_cast<long long>(std::min<unsigned long long>(
+        std::numeric_limits<Int>::max(), std::numeric_limits<long long>::max()));
+    if (v->is_number_unsigned() ? v->get<unsigned long long>() > static_cast<unsigned long long>(max)
+                                : v->get<long long>() > max) {
+      fail(key, io::json_excerpt(*v) + " is out of range (at most " + std::to_string(max) + ")");
+    }
     const long long x = v->get<long long>();
     if (x < min) fail(key, std::to_string(x) + " must be >= " + std::to_string(min));
     out = static_cast<Int>(x);
@@ -68,52 +76,56 @@ class Reader {
   void boolean(const std::string& key, bool& out) {
     const json* v = get(key);
     if (!v) return;
-    if (!v->is_boolean()) fail(key, "must be true or false, got " + v->dump());
+    if (!v->is_boolean()) fail(key, "must be true or false, got " + io::json_excerpt(*v));
     out = v->get<bool>();
   }
   // Positive finite distances (or speeds >= 0 with allow_zero).
   void numbers(const std::string& key, std::vector<double>& out, bool allow_zero = false) {
     const json* v = get(key);
     if (!v) return;
-    if (!v->is_array()) fail(key, "must be an array of numbers, got " + v->dump());
+    if (!v->is_array()) fail(key, "must be an array of numbers, got " + io::json_excerpt(*v));
     out.clear();
     for (std::size_t i = 0; i < v->size(); ++i) {
       const json& e = (*v)[i];
       const std::string at = key + "[" + std::to_string(i) + "]";
-      if (!e.is_number()) fail(at, "must be a number, got " + e.dump());
+      if (!e.is_number()) fail(at, "must be a number, got " + io::json_excerpt(e));
       const double x = e.get<double>();
       if (!std::isfinite(x) || (allow_zero ? x < 0.0 : !(x > 0.0))) {
-        fail(at, e.dump() + (allow_zero ? " must be >= 0" : " must be > 0"));
+        fail(at, io::json_excerpt(e) + (allow_zero ? " must be >= 0" : " must be > 0"));
       }
-      if (std::find(out.begin(), out.end(), x) != out.end()) fail(at, e.dump() + " is listed twice");
+      if (std::find(out.begin(), out.end(), x) != out.end()) fail(at, io::json_excerpt(e) + " is listed twice");
       out.push_back(x);
     }
   }
   void integers(const std::string& key, std::vector<int>& out, int min) {
     const json* v = get(key);
     if (!v) return;
-    if (!v->is_array()) fail(key, "must be an array of integers, got " + v->dump());
+    if (!v->is_array()) fail(key, "must be an array of integers, got " + io::json_excerpt(*v));
     out.clear();
     for (std::size_t i = 0; i < v->size(); ++i) {
       const json& e = (*v)[i];
       const std::string at = key + "[" + std::to_string(i) + "]";
       if (!e.is_number_integer() || e.get<long long>() < min || e.get<long long>() > 100000) {
-        fail(at, e.dump() + " must be an integer in [" + std::to_string(min) + ", 100000]");
+        fail(at, io::json_excerpt(e) + " must be an integer in [" + std::to_string(min) + ", 100000]");
       }
       const int x = e.get<int>();
-      if (std::find(out.begin(), out.end(), x) != out.end()) fail(at, e.dump() + " is listed twice");
+      if (std::find(out.begin(), out.end(), x) != out.end()) fail(at, io::json_excerpt(e) + " is listed twice");
       out.push_back(x);
     }
   }
   void object(const std::string& key, json& out) {
     const json* v = get(key);
     if (!v) return;
-    if (!v->is_object()) fail(key, "must be a JSON object, got " + v->dump());
+    if (!v->is_object()) fail(key, "must be a JSON object, got " + io::json_excerpt(*v));
     out = *v;
   }
   void finish() const {
     for (auto it = j_.begin(); it != j_.end(); ++it) {
-      if (!seen_.count(it.key())) fail(it.key(), "unknown field (see docs/experiment.md)");
+      if (!seen_.count(it.key())) {
+        // A runaway key (a 1 MB string) is cut: the message is for a person.
+        const std::string& k = it.key();
+        fail(k.size() > 80 ? k.substr(0, 80) + "..." : k, "unknown field (see docs/experiment.md)");
+      }
     }
   }
   const std::string& where() const { return where_; }
@@ -239,7 +251,7 @@ EvaluationConfig parse_evaluation(const json& j, const std::string& where) {
   if (const json* v = r.get("example_models")) {
     if (!v->is_array()) r.fail("example_models", "must be an array of model names");
     for (const json& n : *v) {
-      if (!n.is_string()) r.fail("example_models", "must be an array of model names, got " + n.dump());
+      if (!n.is_string()) r.fail("example_models", "must be an array of model names, got " + io::json_excerpt(n));
       e.example_models.push_back(n.get<std::string>());
     }
   }

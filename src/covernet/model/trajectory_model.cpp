@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "covernet/core/error.hpp"
+#include "covernet/io/json_file.hpp"
 #include "covernet/model/matching.hpp"
 #include "covernet/model/models.hpp"
 
@@ -70,15 +71,16 @@ std::string ModelConfig::validate() const {
 }
 
 ModelConfig parse_model_config(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object()) throw InputError(located(where, "the model config must be a JSON object"));
+  if (!j.is_object()) throw InputError(located(where, "the model config must be a JSON object, got " + io::json_excerpt(j)));
   ModelConfig c;
   auto field = [&](const std::string& key) { return where.empty() ? key : where + "." + key; };
   for (const auto& [key, value] : j.items()) {
     auto need = [&](bool ok, const char* type) {
-      if (!ok) throw InputError(located(field(key), std::string("expected ") + type + ", got " + value.dump()));
+      if (!ok) throw InputError(located(field(key), std::string("expected ") + type + ", got " + io::json_excerpt(value)));
     };
     auto get_int = [&]() {
       need(value.is_number_integer(), "an integer");
+      need(!value.is_number_unsigned() || value.get<std::uint64_t>() <= 1000000, "an integer in -1e6 .. 1e6");
       const auto v = value.get<std::int64_t>();
       need(v >= -1000000 && v <= 1000000, "an integer in -1e6 .. 1e6");
       return static_cast<int>(v);

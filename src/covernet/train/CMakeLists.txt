@@ -2,7 +2,9 @@
 # parallelism, the trainer and the learned Predictor. The model and raster modules are
 # linked when they are built; the loader, checkpoint and trainer cores need neither (the
 # trainer takes the model factory and the raster source as values, for tests).
-set(train_deps covernet::predict covernet::eval covernet::data covernet::geometry covernet::io
+# zlib: the checkpoint's zip entries are checked (CRC-32, inflate) before libtorch reads them.
+find_package(ZLIB REQUIRED)
+set(train_deps ZLIB::ZLIB covernet::predict covernet::eval covernet::data covernet::geometry covernet::io
   covernet::core nlohmann_json::nlohmann_json Threads::Threads ${TORCH_LIBRARIES})
 foreach(dep model raster)
   if(TARGET covernet_${dep})

@@ -4,10 +4,13 @@
 #include <sys/file.h>
 #include <unistd.h>
 
-#include <array>
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <limits>
+
+#include <zlib.h>
 
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
@@ -20,16 +23,6 @@ namespace {
 
 constexpr char kMagic[8] = {'C', 'V', 'N', 'T', 'C', 'K', 'P', 'T'};
 constexpr std::uint32_t kVersion = 1;
-
-std::array<std::uint32_t, 256> make_crc_table() {
-  std::array<std::uint32_t, 256> table{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    table[i] = c;
-  }
-  return table;
-}
 
 void put_u32(std::string& s, std::size_t at, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) s[at + i] = static_cast<char>((v >> (8 * i)) & 0xFFu);
@@ -50,6 +43,26 @@ void sync_path(const fs::path& path, int flags) {
   ::close(fd);
 }
 
+// Deflated entries larger than this are refused (a zip bomb, not libtorch's code files,
+// which are kilobytes).
+constexpr std::uint64_t kMaxDeflatedEntryBytes = 256ull << 20;
+
+// Raw deflate data (zip method 8) of `size` bytes inflated to exactly `expected` bytes.
+bool inflate_raw(const char* data, std::uint64_t size, std::uint64_t expected, std::string& out) {
+  if (size > std::numeric_limits<uInt>::max()) return false;
+  out.assign(static_cast<std::size_t>(expected), '\0');
+  z_stream zs{};
+  if (inflateInit2(&zs, -MAX_WBITS) != Z_OK) return false;
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data));
+  zs.avail_in = static_cast<uInt>(size);
+  zs.next_out = reinterpret_cast<Bytef*>(out.data());
+  zs.avail_out = static_cast<uInt>(expected);
+  const int ret = inflate(&zs, Z_FINISH);
+  const bool ok = ret == Z_STREAM_END && zs.total_out == expected;
+  inflateEnd(&zs);
+  return ok;
+}
+
 std::string hex32(std::uint32_t v) {
   char buf[11];
   std::snprintf(buf, sizeof buf, "0x%08x", v);
@@ -59,10 +72,14 @@ std::string hex32(std::uint32_t v) {
 }  // namespace
 
 std::uint32_t crc32(std::span<const std::uint8_t> bytes, std::uint32_t crc) {
-  static const std::array<std::uint32_t, 256> table = make_crc_table();
-  crc = ~crc;
-  for (std::uint8_t b : bytes) crc = table[(crc ^ b) & 0xFFu] ^ (crc >> 8);
-  return ~crc;
+  // zlib's (several bytes per step, ~5x the byte table), in chunks its uInt length holds.
+  uLong c = crc;
+  for (std::size_t at = 0; at < bytes.size();) {
+    const std::size_t n = std::min<std::size_t>(bytes.size() - at, 1u << 30);
+    c = ::crc32(c, bytes.data() + at, static_cast<uInt>(n));
+    at += n;
+  }
+  return static_cast<std::uint32_t>(c);
 }
 
 void write_checkpoint_file(const fs::path& path, const std::string& payload, bool keep_previous) {
@@ -100,6 +117,92 @@ void write_checkpoint_file(const fs::path& path, const std::string& payload, boo
     fs::remove(tmp, ignored);
     throw;
   }
+}
+
+std::string zip_archive_problem(const std::string& bytes) {
+  // Zip (APPNOTE 6.3): end of central directory record (EOCD, "PK\5\6", 22 bytes + a
+  // comment of up to 65535), with the zip64 EOCD locator ("PK\6\7", 20 bytes) before it
+  // when counts or offsets do not fit 16 / 32 bits.
+  const std::uint64_t n = bytes.size();
+  auto u = [&](std::uint64_t at, int width) { return get_le(bytes, static_cast<std::size_t>(at), width); };
+  auto fits = [&](std::uint64_t at, std::uint64_t len) { return at <= n && len <= n - at; };
+  if (n < 22) return "archive of " + std::to_string(n) + " bytes is shorter than a zip end record";
+  std::uint64_t eocd = n;
+  for (std::uint64_t at = n - 22;; --at) {
+    if (u(at, 4) == 0x06054b50u) {
+      eocd = at;
+      break;
+    }
+    if (at == 0 || n - 22 - at >= 65535) break;
+  }
+  if (eocd == n) return "no zip end-of-central-directory record";
+  std::uint64_t entries = u(eocd + 10, 2), cd_size = u(eocd + 12, 4), cd_offset = u(eocd + 16, 4);
+  if (entries == 0xFFFF || cd_size == 0xFFFFFFFFu || cd_offset == 0xFFFFFFFFu) {
+    if (eocd < 20 || u(eocd - 20, 4) != 0x07064b50u) return "zip64 fields without a zip64 end record locator";
+    const std::uint64_t z = u(eocd - 20 + 8, 8);
+    if (!fits(z, 56) || u(z, 4) != 0x06064b50u) return "zip64 end record locator points to no zip64 end record";
+    entries = u(z + 32, 8);
+    cd_size = u(z + 40, 8);
+    cd_offset = u(z + 48, 8);
+  }
+  if (!fits(cd_offset, cd_size)) return "central directory (byte " + std::to_string(cd_offset) + ") beyond the archive";
+  if (entries > cd_size / 46) return "central directory of " + std::to_string(cd_size) + " bytes cannot hold " +
+                                     std::to_string(entries) + " entries";
+  std::uint64_t p = cd_offset;
+  const std::uint64_t cd_end = cd_offset + cd_size;
+  for (std::uint64_t i = 0; i < entries; ++i) {
+    const std::string at = "zip entry " + std::to_string(i) + " (central directory byte " + std::to_string(p) + ")";
+    if (p + 46 > cd_end || u(p, 4) != 0x02014b50u) return at + ": not a central directory header";
+    const std::uint64_t method = u(p + 10, 2), crc = u(p + 16, 4);
+    std::uint64_t csize = u(p + 20, 4), usize = u(p + 24, 4), local = u(p + 42, 4);
+    const std::uint64_t name_len = u(p + 28, 2), extra_len = u(p + 30, 2), comment_len = u(p + 32, 2);
+    if (p + 46 + name_len + extra_len + comment_len > cd_end) return at + ": name or extra field beyond the directory";
+    const std::string name = bytes.substr(static_cast<std::size_t>(p + 46), static_cast<std::size_t>(name_len));
+    const std::string entry = "zip entry '" + name + "'";
+    // Zip64 extended information (id 1): the 8-byte values of the fields saturated above,
+    // in the order usize, csize, local header offset.
+    for (std::uint64_t e = p + 46 + name_len, end = e + extra_len; e + 4 <= end;) {
+      const std::uint64_t id = u(e, 2), len = u(e + 2, 2);
+      if (e + 4 + len > end) return entry + ": extra field beyond its header";
+      if (id == 1) {
+        std::uint64_t f = e + 4;
+        for (std::uint64_t* field : {&usize, &csize, &local}) {
+          if (*field != 0xFFFFFFFFu) continue;
+          if (f + 8 > e + 4 + len) return entry + ": zip64 extra field too short";
+          *field = u(f, 8);
+          f += 8;
+        }
+      }
+      e += 4 + len;
+    }
+    // libtorch stores tensors and pickles (method 0) and deflates its code files (8).
+    if (method != 0 && method != 8) return entry + ": compression method " + std::to_string(method) + " (not 0 or 8)";
+    if (method == 0 && csize != usize) {
+      return entry + ": stored sizes differ (" + std::to_string(csize) + ", " + std::to_string(usize) + ")";
+    }
+    if (method == 8 && usize > kMaxDeflatedEntryBytes) {
+      return entry + ": deflated to " + std::to_string(usize) + " bytes, more than a checkpoint's code files";
+    }
+    if (!fits(local, 30) || u(local, 4) != 0x04034b50u) return entry + ": no local header at byte " + std::to_string(local);
+    const std::uint64_t data = local + 30 + u(local + 26, 2) + u(local + 28, 2);
+    if (!fits(data, csize)) return entry + ": " + std::to_string(csize) + " bytes of data beyond the archive";
+    std::string inflated;
+    const char* content = bytes.data() + data;
+    std::uint64_t content_size = csize;
+    if (method == 8) {
+      if (!inflate_raw(content, csize, usize, inflated)) return entry + ": deflate data damaged";
+      content = inflated.data();
+      content_size = usize;
+    }
+    const std::uint32_t actual = crc32({reinterpret_cast<const std::uint8_t*>(content),
+                                        static_cast<std::size_t>(content_size)});
+    if (actual != crc) {
+      return entry + ": data CRC-32 " + hex32(actual) + " differs from the directory's " +
+             hex32(static_cast<std::uint32_t>(crc));
+    }
+    p += 46 + name_len + extra_len + comment_len;
+  }
+  return "";
 }
 
 std::string read_checkpoint_file(const fs::path& path) {

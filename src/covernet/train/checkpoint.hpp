@@ -42,6 +42,15 @@ void write_checkpoint_file(const std::filesystem::path& path, const std::string&
 // mismatch).
 std::string read_checkpoint_file(const std::filesystem::path& path);
 
+// What is wrong with the zip archive `bytes` (libtorch's archive format), "" when nothing:
+// every central-directory entry must have a local header, be stored uncompressed (as
+// libtorch writes them) and match the CRC-32 the directory records. Why: libtorch 1.13
+// builds miniz with its CRC checks off, and its unpickler is not hardened against damage
+// (the checkpoint fuzz test found a stack overflow in its type parser), so a payload is
+// checked here before libtorch reads it. A file forged with consistent CRCs still reaches
+// libtorch: checkpoints, like torch.load's files, are for trusted sources.
+std::string zip_archive_problem(const std::string& bytes);
+
 // The newest intact checkpoint among `path` and `path`.prev.
 struct FoundCheckpoint {
   std::filesystem::path path;

@@ -1,6 +1,8 @@
 // The training config file: one JSON object (see docs/training.md for every field).
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <set>
 #include <type_traits>
 
@@ -19,8 +21,12 @@ using nlohmann::json;
 // asked about (a misspelt field is an error, not a silent default).
 class Fields {
  public:
-  Fields(const json& j, std::string where) : j_(j), where_(std::move(where)) {
-    if (!j_.is_object()) throw InputError(located(where_, "expected a JSON object"));
+  // `section`: the field that holds this object ("" for the top level), for the message.
+  Fields(const json& j, std::string where, const std::string& section = "") : j_(j), where_(std::move(where)) {
+    if (!j_.is_object()) {
+      throw InputError(located(where_, (section.empty() ? std::string("the top level") : "field '" + section + "'") +
+                                           " must be a JSON object, got " + io::json_excerpt(j_)));
+    }
   }
   const std::string& where() const { return where_; }
   std::string field(const std::string& key) const { return where_ + ": field '" + key + "'"; }
@@ -32,7 +38,7 @@ class Fields {
   }
   void number(const std::string& key, double& out) {
     if (const json* v = get(key)) {
-      if (!v->is_number()) throw InputError(field(key) + ": expected a number, got " + v->dump());
+      if (!v->is_number()) throw InputError(field(key) + ": expected a number, got " + io::json_excerpt(*v));
       out = v->get<double>();
       if (!std::isfinite(out)) throw InputError(field(key) + ": not finite");
     }
@@ -40,16 +46,26 @@ class Fields {
   template <typename Int>
   void integer(const std::string& key, Int& out) {
     if (const json* v = get(key)) {
-      if (!v->is_number_integer()) throw InputError(field(key) + ": expected an integer, got " + v->dump());
+      if (!v->is_number_integer()) throw InputError(field(key) + ": expected an integer, got " + io::json_excerpt(*v));
       if (std::is_unsigned_v<Int> && v->is_number_integer() && !v->is_number_unsigned() && v->get<std::int64_t>() < 0) {
-        throw InputError(field(key) + ": must be >= 0, got " + v->dump());
+        throw InputError(field(key) + ": must be >= 0, got " + io::json_excerpt(*v));
+      }
+      // nlohmann's get<int> would wrap 4294967297 to 1: refuse what Int cannot hold.
+      const bool fits = v->is_number_unsigned()
+                            ? v->get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<Int>::max())
+                            : v->get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<Int>::min()) &&
+                                  (std::is_unsigned_v<Int> || v->get<std::int64_t>() <=
+                                                                  static_cast<std::int64_t>(std::numeric_limits<Int>::max()));
+      if (!fits) {
+        throw InputError(field(key) + ": " + io::json_excerpt(*v) + " is out of range (at most " +
+                         std::to_string(std::numeric_limits<Int>::max()) + ")");
       }
       out = v->get<Int>();
     }
   }
   void string(const std::string& key, std::string& out) {
     if (const json* v = get(key)) {
-      if (!v->is_string()) throw InputError(field(key) + ": expected a string, got " + v->dump());
+      if (!v->is_string()) throw InputError(field(key) + ": expected a string, got " + io::json_excerpt(*v));
       out = v->get<std::string>();
     }
   }
@@ -60,13 +76,15 @@ class Fields {
   }
   void boolean(const std::string& key, bool& out) {
     if (const json* v = get(key)) {
-      if (!v->is_boolean()) throw InputError(field(key) + ": expected true or false, got " + v->dump());
+      if (!v->is_boolean()) throw InputError(field(key) + ": expected true or false, got " + io::json_excerpt(*v));
       out = v->get<bool>();
     }
   }
   void finish() const {
     for (const auto& [key, value] : j_.items()) {
-      if (!seen_.count(key)) throw InputError(located(where_, "unknown field '" + key + "'"));
+      if (!seen_.count(key)) {
+        throw InputError(located(where_, "unknown field '" + (key.size() > 80 ? key.substr(0, 80) + "..." : key) + "'"));
+      }
     }
   }
 
@@ -77,7 +95,7 @@ class Fields {
 };
 
 void parse_raster(const json& j, const std::string& where, raster::RasterParams& r) {
-  Fields f(j, where);
+  Fields f(j, where, "raster");
   f.number("resolution_m", r.resolution_m);
   f.number("meters_ahead", r.meters_ahead);
   f.number("meters_behind", r.meters_behind);
@@ -153,7 +171,7 @@ TrainConfig parse_train_config(const json& j, const std::string& where) {
   if (model == nullptr) throw InputError(located(where, "missing field 'model'"));
   c.model = model::parse_model_config(*model, where + ": model");
   if (const json* data = top.get("data")) {
-    Fields f(*data, where + ": data");
+    Fields f(*data, where + ": data", "data");
     f.path("dataroot", c.dataroot);
     f.string("version", c.version);
     f.string("train_split", c.train_split);
@@ -164,12 +182,14 @@ TrainConfig parse_train_config(const json& j, const std::string& where) {
   }
   if (const json* r = top.get("raster")) parse_raster(*r, where + ": raster", c.raster);
   const json* opt = top.get("optimizer");
+  std::string opt_key = "optimizer";
   if (const json* alt = top.get("optimiser")) {
     if (opt != nullptr) throw InputError(located(where, "both 'optimizer' and 'optimiser' given; keep one"));
     opt = alt;
+    opt_key = "optimiser";
   }
   if (opt != nullptr) {
-    Fields f(*opt, where + ": optimizer");
+    Fields f(*opt, where + ": optimizer", opt_key);
     f.string("name", c.optimizer);
     f.number("lr", c.lr);
     f.number("momentum", c.momentum);
@@ -177,15 +197,21 @@ TrainConfig parse_train_config(const json& j, const std::string& where) {
     f.finish();
   }
   if (const json* s = top.get("schedule")) {
-    Fields f(*s, where + ": schedule");
+    Fields f(*s, where + ": schedule", "schedule");
     if (const json* drops = f.get("lr_drop_epochs")) {
       if (!drops->is_array()) throw InputError(f.field("lr_drop_epochs") + ": expected an array of epochs");
       c.lr_drop_epochs.clear();
       for (std::size_t i = 0; i < drops->size(); ++i) {
-        if (!(*drops)[i].is_number_integer()) {
-          throw InputError(f.field("lr_drop_epochs") + ": element " + std::to_string(i) + " is not an integer");
+        const json& e = (*drops)[i];
+        // Epochs are ints: anything beyond one (which get<int> would wrap) is refused here.
+        const bool in_range = e.is_number_unsigned() ? e.get<std::uint64_t>() <= 1000000
+                                                     : e.is_number_integer() && e.get<std::int64_t>() >= -1000000 &&
+                                                           e.get<std::int64_t>() <= 1000000;
+        if (!in_range) {
+          throw InputError(f.field("lr_drop_epochs") + ": element " + std::to_string(i) + " (" + io::json_excerpt(e) +
+                           ") is not an integer in -1e6 .. 1e6");
         }
-        c.lr_drop_epochs.push_back((*drops)[i].get<int>());
+        c.lr_drop_epochs.push_back(e.get<int>());
       }
     }
     f.number("lr_drop_factor", c.lr_drop_factor);

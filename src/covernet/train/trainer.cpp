@@ -20,6 +20,7 @@
 #include "covernet/core/random.hpp"
 #include "covernet/eval/evaluate.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "covernet/io/json_file.hpp"
 #include "covernet/train/checkpoint.hpp"
 
 namespace covernet::train {
@@ -72,6 +73,9 @@ RunState state_from_json(const json& j, const std::string& where) {
     s.best_epoch = j.at("best_epoch").get<int>();
     s.best_metric_name = j.at("best_metric_name").get<std::string>();
     s.best_val_min_ade_5 = j.at("best_val_min_ade_5").get<double>();
+    if (s.epoch < 0 || s.step_in_epoch < 0 || s.global_step < 0 || s.epoch_loss_steps < 0) {
+      throw InputError(located(where, "checkpoint meta: state has a negative epoch or step count"));
+    }
     return s;
   } catch (const json::exception& e) {
     throw InputError(located(where, std::string("checkpoint meta: ") + e.what()));
@@ -122,19 +126,39 @@ struct Payload {
 };
 
 void open_payload(const std::string& bytes, const std::string& where, Payload& p) {
+  if (const std::string problem = zip_archive_problem(bytes); !problem.empty()) {
+    throw InputError(located(where, "not a readable checkpoint archive: " + problem));
+  }
   try {
     std::istringstream in(bytes);
     p.root.load_from(in);
     c10::IValue meta;
     p.root.read("meta", meta);
-    p.meta = json::parse(meta.toStringRef());
+    if (!meta.isString()) throw InputError(located(where, "checkpoint meta is not a string"));
+    p.meta = io::parse_json_text(meta.toStringRef(), where + ": checkpoint meta");
   } catch (const c10::Error& e) {
     throw InputError(located(where, std::string("not a readable checkpoint archive: ") + e.what_without_backtrace()));
-  } catch (const json::exception& e) {
-    throw InputError(located(where, std::string("checkpoint meta is not JSON: ") + e.what()));
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    // libtorch's readers also throw std::out_of_range ("Argument passed to at() was not in
+    // the map") and friends for a damaged archive (found by the checkpoint fuzz test).
+    throw InputError(located(where, std::string("not a readable checkpoint archive: ") + e.what()));
   }
-  if (!p.meta.is_object() || p.meta.value("format", 0) != kCheckpointFormat) {
+  const json& m = p.meta;
+  if (!m.is_object() || !m.contains("format") || !m["format"].is_number_integer() ||
+      m["format"].get<std::int64_t>() != kCheckpointFormat) {
     throw InputError(located(where, "checkpoint meta: format is not " + std::to_string(kCheckpointFormat)));
+  }
+  // The fields the readers below take with at() and value(): of the right type here, so
+  // that a hand-edited meta is an InputError and not a json::type_error.
+  for (const char* key : {"config", "state"}) {
+    if (!m.contains(key) || !m[key].is_object()) {
+      throw InputError(located(where, std::string("checkpoint meta: '") + key + "' is missing or not an object"));
+    }
+  }
+  if (m.contains("world_size") && !m["world_size"].is_number_integer()) {
+    throw InputError(located(where, "checkpoint meta: 'world_size' is not an integer"));
   }
 }
 
@@ -146,6 +170,8 @@ void load_model_weights(Payload& p, torch::nn::Module& model, const std::string&
   } catch (const c10::Error& e) {
     throw InputError(located(where, std::string("checkpoint weights do not fit the model its config makes: ") +
                                         e.what_without_backtrace()));
+  } catch (const std::exception& e) {
+    throw InputError(located(where, std::string("checkpoint weights unreadable: ") + e.what()));
   }
 }
 
@@ -342,6 +368,9 @@ TrainResult train_on(const TrainConfig& config, const TrainInputs& inputs, const
       } catch (const c10::Error& e) {
         throw InputError(located(found->path.string(), std::string("optimizer state or RNG state unreadable: ") +
                                                            e.what_without_backtrace()));
+      } catch (const std::exception& e) {
+        throw InputError(located(found->path.string(), std::string("optimizer state or RNG state unreadable: ") +
+                                                           e.what()));
       }
       state = state_from_json(p.meta.at("state"), found->path.string());
       resumed = true;
@@ -541,7 +570,6 @@ LoadedModel load_checkpoint_model(const fs::path& checkpoint, const ModelFactory
   open_payload(read_checkpoint_file(checkpoint), where, p);
   LoadedModel loaded;
   loaded.meta = p.meta;
-  if (!p.meta.contains("config")) throw InputError(located(where, "checkpoint meta has no config"));
   loaded.config = parse_train_config(p.meta.at("config"), where + ": config");
   const ModelFactory factory = make_model ? make_model : ModelFactory(model::make_model);
   loaded.model = factory(loaded.config.model);
