@@ -97,6 +97,14 @@ TEST(ExperimentConfig, ErrorsNameTheFileAndTheField) {
       {R"({"models": []})", "models: is required"},
       {R"({"training": {"data": {"dataroot": "/x"}}})", "training.data.dataroot: is set by the experiment"},
       {R"({"extra": 1})", "cfg.json: extra: unknown field"},
+      // Integers no int holds are refused, not wrapped (4294967297 would become 1).
+      {R"({"data": {"scenes": 4294967297}})", "data.scenes: 4294967297 is out of range (at most 2147483647)"},
+      {R"({"data": {"seed": 18446744073709551615}})", "data.seed: 18446744073709551615 is out of range"},
+      // Values are quoted cut short, and control bytes shown.
+      {R"({"name": ["a very long list", 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21,
+                    22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40]})",
+       R"(name: must be a string, got ["a very long list",1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,...)"},
+      {R"({"\u0001": 1})", "cfg.json: \\x01: unknown field"},
   };
   for (const Case& c : cases) {
     json j = minimal();

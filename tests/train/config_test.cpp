@@ -112,6 +112,23 @@ TEST(TrainConfig, ErrorsNameTheField) {
   j["schedule"] = {{"lr_drop_epochs", {25}}};
   EXPECT_NE(error_of(j).find("schedule.lr_drop_epochs[0]"), std::string::npos) << error_of(j);
   EXPECT_NE(error_of(json::array()).find("cfg.json: the top level must be a JSON object, got []"), std::string::npos);
+  // Integers no int holds are refused, not wrapped by get<int> (4294967297 became 1).
+  j = minimal();
+  j["epochs"] = 4294967297ull;
+  EXPECT_NE(error_of(j).find("field 'epochs': 4294967297 is out of range (at most 2147483647)"), std::string::npos)
+      << error_of(j);
+  j = minimal();
+  j["model"]["num_modes"] = 18446744073709551615ull;  // get<int64_t> gave -1
+  EXPECT_NE(error_of(j).find("model.num_modes: expected an integer in -1e6 .. 1e6"), std::string::npos) << error_of(j);
+  j = minimal();
+  j["schedule"] = {{"lr_drop_epochs", {4294967298ull}}};
+  EXPECT_NE(error_of(j).find("element 0 (4294967298) is not an integer in -1e6 .. 1e6"), std::string::npos)
+      << error_of(j);
+  j = minimal();
+  j["optimizer"] = "adam";
+  EXPECT_NE(error_of(j).find("cfg.json: optimizer: field 'optimizer' must be a JSON object, got \"adam\""),
+            std::string::npos)
+      << error_of(j);
 }
 
 }  // namespace

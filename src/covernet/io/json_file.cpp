@@ -67,7 +67,9 @@ std::string json_excerpt(const nlohmann::json& value, std::size_t max_chars) {
       if (out.size() > max_chars) break;
       if (!first) out += ",";
       first = false;
-      if (value.is_object()) out += nlohmann::json(it.key()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + ":";
+      if (value.is_object()) {
+        out += nlohmann::json(it.key()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + ":";
+      }
       out += json_excerpt(*it, max_chars);
     }
     out += value.is_array() ? "]" : "}";

@@ -71,12 +71,16 @@ std::string ModelConfig::validate() const {
 }
 
 ModelConfig parse_model_config(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object()) throw InputError(located(where, "the model config must be a JSON object, got " + io::json_excerpt(j)));
+  if (!j.is_object()) {
+    throw InputError(located(where, "the model config must be a JSON object, got " + io::json_excerpt(j)));
+  }
   ModelConfig c;
   auto field = [&](const std::string& key) { return where.empty() ? key : where + "." + key; };
   for (const auto& [key, value] : j.items()) {
     auto need = [&](bool ok, const char* type) {
-      if (!ok) throw InputError(located(field(key), std::string("expected ") + type + ", got " + io::json_excerpt(value)));
+      if (!ok) {
+        throw InputError(located(field(key), std::string("expected ") + type + ", got " + io::json_excerpt(value)));
+      }
     };
     auto get_int = [&]() {
       need(value.is_number_integer(), "an integer");

@@ -183,7 +183,9 @@ std::string zip_archive_problem(const std::string& bytes) {
     if (method == 8 && usize > kMaxDeflatedEntryBytes) {
       return entry + ": deflated to " + std::to_string(usize) + " bytes, more than a checkpoint's code files";
     }
-    if (!fits(local, 30) || u(local, 4) != 0x04034b50u) return entry + ": no local header at byte " + std::to_string(local);
+    if (!fits(local, 30) || u(local, 4) != 0x04034b50u) {
+      return entry + ": no local header at byte " + std::to_string(local);
+    }
     const std::uint64_t data = local + 30 + u(local + 26, 2) + u(local + 28, 2);
     if (!fits(data, csize)) return entry + ": " + std::to_string(csize) + " bytes of data beyond the archive";
     std::string inflated;

@@ -51,11 +51,15 @@ class Fields {
         throw InputError(field(key) + ": must be >= 0, got " + io::json_excerpt(*v));
       }
       // nlohmann's get<int> would wrap 4294967297 to 1: refuse what Int cannot hold.
-      const bool fits = v->is_number_unsigned()
-                            ? v->get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<Int>::max())
-                            : v->get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<Int>::min()) &&
-                                  (std::is_unsigned_v<Int> || v->get<std::int64_t>() <=
-                                                                  static_cast<std::int64_t>(std::numeric_limits<Int>::max()));
+      using Limits = std::numeric_limits<Int>;
+      bool fits = false;
+      if (v->is_number_unsigned()) {
+        fits = v->get<std::uint64_t>() <= static_cast<std::uint64_t>(Limits::max());
+      } else {
+        const std::int64_t x = v->get<std::int64_t>();
+        fits = x >= static_cast<std::int64_t>(Limits::min()) &&
+               (std::is_unsigned_v<Int> || x <= static_cast<std::int64_t>(Limits::max()));
+      }
       if (!fits) {
         throw InputError(field(key) + ": " + io::json_excerpt(*v) + " is out of range (at most " +
                          std::to_string(std::numeric_limits<Int>::max()) + ")");
@@ -83,7 +87,8 @@ class Fields {
   void finish() const {
     for (const auto& [key, value] : j_.items()) {
       if (!seen_.count(key)) {
-        throw InputError(located(where_, "unknown field '" + (key.size() > 80 ? key.substr(0, 80) + "..." : key) + "'"));
+        const std::string shown = key.size() > 80 ? key.substr(0, 80) + "..." : key;
+        throw InputError(located(where_, "unknown field '" + shown + "'"));
       }
     }
   }
