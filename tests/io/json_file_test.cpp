@@ -73,6 +73,9 @@ TEST(JsonFile, ExcerptsAreShortAndCutMarked) {
   EXPECT_EQ(json_excerpt(json(1.5)), "1.5");
   EXPECT_EQ(json_excerpt(json::parse("[1,2]")), "[1,2]");
   EXPECT_EQ(json_excerpt(json::parse(R"({"a":[true,null]})")), R"({"a":[true,null]})");
+  EXPECT_EQ(cut_for_message("short"), "short");
+  EXPECT_EQ(cut_for_message(std::string(80, 'k')), std::string(80, 'k'));
+  EXPECT_EQ(cut_for_message(std::string(81, 'k')), std::string(80, 'k') + "...");
   const std::string long_string = json_excerpt(json(std::string(10000, 'a')), 20);
   EXPECT_EQ(long_string, "\"" + std::string(19, 'a') + "...");
   json big = json::array();

@@ -121,11 +121,7 @@ class Reader {
   }
   void finish() const {
     for (auto it = j_.begin(); it != j_.end(); ++it) {
-      if (!seen_.count(it.key())) {
-        // A runaway key (a 1 MB string) is cut: the message is for a person.
-        const std::string& k = it.key();
-        fail(k.size() > 80 ? k.substr(0, 80) + "..." : k, "unknown field (see docs/experiment.md)");
-      }
+      if (!seen_.count(it.key())) fail(io::cut_for_message(it.key()), "unknown field (see docs/experiment.md)");
     }
   }
   const std::string& where() const { return where_; }

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "covernet/core/error.hpp"
+#include "covernet/core/even_spread.hpp"
 #include "covernet/core/progress.hpp"
 #include "covernet/data/nuscenes/futures.hpp"
 #include "covernet/data/nuscenes/map_expansion.hpp"
@@ -60,15 +61,6 @@ void maybe_fail(const ExperimentOptions& options, const std::string& stage) {
   if (options.fail_in_stage == stage) {
     throw std::runtime_error("experiment: stage " + stage + " interrupted (test hook fail_in_stage)");
   }
-}
-
-// The split's tokens, evenly thinned to at most `max` (0: all), order kept.
-std::vector<std::string> thin(const std::vector<std::string>& tokens, std::size_t max) {
-  if (max == 0 || tokens.size() <= max) return tokens;
-  std::vector<std::string> out;
-  out.reserve(max);
-  for (std::size_t i = 0; i < max; ++i) out.push_back(tokens[i * tokens.size() / max]);
-  return out;
 }
 
 class Experiment {
@@ -498,7 +490,8 @@ void Experiment::stage_eval(const ModelEntry& m) {
     } else {
       predictor = predict::make_physics_predictor(m.kind);
     }
-    const auto tokens = thin(ns::load_prediction_split(data_.dataroot, data_.val_split).tokens, ev.max_samples);
+    const auto tokens =
+        even_spread(ns::load_prediction_split(data_.dataroot, data_.val_split).tokens, ev.max_samples);
     // The agents with a full 6 s ground truth (the challenge's splits have only those).
     std::vector<data::AgentSample> samples;
     eval::GroundTruthByToken truth;

@@ -57,6 +57,10 @@ nlohmann::json read_json_file(const std::filesystem::path& path) {
   return parse_json_text(read_file(path), path.string());
 }
 
+std::string cut_for_message(const std::string& text, std::size_t max_chars) {
+  return text.size() > max_chars ? text.substr(0, max_chars) + "..." : text;
+}
+
 std::string json_excerpt(const nlohmann::json& value, std::size_t max_chars) {
   // Containers are cut element by element so that a huge one is never dumped whole.
   std::string out;
@@ -76,8 +80,7 @@ std::string json_excerpt(const nlohmann::json& value, std::size_t max_chars) {
   } else {
     out = value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   }
-  if (out.size() > max_chars) out = out.substr(0, max_chars) + "...";
-  return out;
+  return cut_for_message(out, max_chars);
 }
 
 }  // namespace covernet::io

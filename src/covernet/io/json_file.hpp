@@ -34,6 +34,9 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& where
 // The JSON document in `path` (parse_json_text with the path as `where`).
 nlohmann::json read_json_file(const std::filesystem::path& path);
 
+// `text` cut to max_chars for an error message, "..." marking a cut (a key may be 1 MB).
+std::string cut_for_message(const std::string& text, std::size_t max_chars = 80);
+
 // `value` as JSON text for an error message, cut to about max_chars ("..." marks a cut):
 // a mistyped field may hold a 10 000-element array or a 1 MB string.
 std::string json_excerpt(const nlohmann::json& value, std::size_t max_chars = 80);

@@ -86,10 +86,7 @@ class Fields {
   }
   void finish() const {
     for (const auto& [key, value] : j_.items()) {
-      if (!seen_.count(key)) {
-        const std::string shown = key.size() > 80 ? key.substr(0, 80) + "..." : key;
-        throw InputError(located(where_, "unknown field '" + shown + "'"));
-      }
+      if (!seen_.count(key)) throw InputError(located(where_, "unknown field '" + io::cut_for_message(key) + "'"));
     }
   }
 

@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "covernet/core/error.hpp"
+#include "covernet/core/even_spread.hpp"
 #include "covernet/core/random.hpp"
 #include "covernet/data/nuscenes/predict_helper.hpp"
 #include "covernet/data/nuscenes/split.hpp"
@@ -227,16 +228,9 @@ SplitSamples load_split_samples(const data::nuscenes::Tables& tables, const std:
     }
     eligible.push_back(std::move(sample));
   }
-  const std::size_t n = eligible.size();
-  if (max_samples == 0 || n <= max_samples) {
-    out.samples = std::move(eligible);
-    return out;
-  }
-  // An even spread over the split, not its first samples: split files list tokens scene by
-  // scene, so a prefix would be a handful of scenes. Element i is floor(i * n / max), which
-  // keeps split order and is strictly increasing because n > max.
-  out.samples.reserve(max_samples);
-  for (std::size_t i = 0; i < max_samples; ++i) out.samples.push_back(std::move(eligible[i * n / max_samples]));
+  // An even spread over the split, not its first samples (split files list tokens scene
+  // by scene).
+  out.samples = even_spread(std::move(eligible), max_samples);
   return out;
 }
 
