@@ -93,6 +93,11 @@ class Where {
     if (!layer.is_array()) throw InputError(located(file_, "layer '" + std::string(name) + "' is not a list"));
     return layer;
   }
+  const json& object_layer(const json& doc, std::string_view name) const {
+    const json& layer = this->layer(doc, name);
+    if (!layer.is_object()) throw InputError(located(file_, "layer '" + std::string(name) + "' is not an object"));
+    return layer;
+  }
 
  private:
   std::string file_;
@@ -145,6 +150,205 @@ bool ring_touches_box(const std::vector<Vec2>& ring, const Box& box) {
   return false;
 }
 
+json parse_map_document(const fs::path& json_path) {
+  const std::string file = json_path.string();
+  const std::string text = io::read_file(json_path);
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(located(file, "malformed JSON near byte " + std::to_string(e.byte)));
+  } catch (const json::out_of_range& e) {
+    throw InputError(located(file, io::json_number_overflow_message(text, e)));
+  }
+}
+
+using NodeTable = std::unordered_map<std::string, Vec2>;  // node token -> global x, y (m)
+
+NodeTable read_nodes(const Where& where, const json& doc) {
+  NodeTable nodes;
+  const json& layer = where.list_layer(doc, "node");
+  nodes.reserve(layer.size());
+  for (std::size_t i = 0; i < layer.size(); ++i) {
+    const std::string rec = record_name("node", layer[i], i);
+    const std::string token = where.text(layer[i], "token", rec);
+    nodes[token] = {where.coordinate(where.field(layer[i], "x", rec), rec, "x"),
+                    where.coordinate(where.field(layer[i], "y", rec), rec, "y")};
+  }
+  return nodes;
+}
+
+std::vector<Vec2> resolve_nodes(const Where& where, const NodeTable& nodes,
+                                const std::vector<std::string>& tokens, const std::string& rec) {
+  std::vector<Vec2> out;
+  out.reserve(tokens.size());
+  for (const std::string& t : tokens) {
+    const auto it = nodes.find(t);
+    if (it == nodes.end()) where.fail(rec, "node " + t + " is not in 'node'");
+    out.push_back(it->second);
+  }
+  return out;
+}
+
+Box bounds_of(const std::vector<Vec2>& points) {
+  Box b = Box::empty();
+  for (Vec2 v : points) b.extend(v);
+  return b;
+}
+
+MapPolygon read_polygon(const Where& where, const NodeTable& nodes, const json& record,
+                        const std::string& rec) {
+  MapPolygon p;
+  p.token = where.text(record, "token", rec);
+  p.exterior = resolve_nodes(where, nodes, where.strings(record, "exterior_node_tokens", rec), rec);
+  if (p.exterior.size() < 3) {
+    where.fail(rec, "exterior has " + std::to_string(p.exterior.size()) + " nodes; a polygon needs at least 3");
+  }
+  const json& holes = where.field(record, "holes", rec);
+  if (!holes.is_array()) where.fail(rec, "field 'holes' is not a list");
+  for (std::size_t h = 0; h < holes.size(); ++h) {
+    std::vector<Vec2> ring =
+        resolve_nodes(where, nodes, where.strings(holes[h], "node_tokens", rec + " hole " + std::to_string(h)), rec);
+    if (ring.empty()) continue;  // the devkit adds only non-empty holes
+    if (ring.size() < 3) {
+      where.fail(rec, "hole " + std::to_string(h) + " has " + std::to_string(ring.size()) +
+                          " nodes; a ring needs at least 3");
+    }
+    p.holes.push_back(std::move(ring));
+  }
+  p.bounds = bounds_of(p.exterior);
+  return p;
+}
+
+// The polygon and line layers, with token -> index for the layers that name them.
+struct Geometry {
+  std::vector<MapPolygon> polygons;
+  std::vector<MapLine> lines;
+  std::unordered_map<std::string, std::uint32_t> polygon_index, line_index;
+};
+
+Geometry read_geometry(const Where& where, const json& doc, const NodeTable& nodes) {
+  Geometry g;
+  const json& polygons = where.list_layer(doc, "polygon");
+  for (std::size_t i = 0; i < polygons.size(); ++i) {
+    MapPolygon p = read_polygon(where, nodes, polygons[i], record_name("polygon", polygons[i], i));
+    g.polygon_index[p.token] = static_cast<std::uint32_t>(g.polygons.size());
+    g.polygons.push_back(std::move(p));
+  }
+  const json& lines = where.list_layer(doc, "line");
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const std::string rec = record_name("line", lines[i], i);
+    MapLine l;
+    l.token = where.text(lines[i], "token", rec);
+    l.points = resolve_nodes(where, nodes, where.strings(lines[i], "node_tokens", rec), rec);
+    l.bounds = bounds_of(l.points);
+    g.line_index[l.token] = static_cast<std::uint32_t>(g.lines.size());
+    g.lines.push_back(std::move(l));
+  }
+  return g;
+}
+
+// A record of a non-geometric layer: drivable_area names polygons, the other polygon
+// layers one polygon, the line layers one line.
+MapElement read_element(const Where& where, const json& record, const std::string& rec, MapLayer layer,
+                        const Geometry& g) {
+  MapElement e;
+  e.token = where.text(record, "token", rec);
+  e.bounds = Box::empty();
+  const auto add_polygon = [&](const std::string& token) {
+    const auto it = g.polygon_index.find(token);
+    if (it == g.polygon_index.end()) where.fail(rec, "polygon " + token + " is not in 'polygon'");
+    e.polygons.push_back(it->second);
+    const Box& b = g.polygons[it->second].bounds;
+    e.bounds.extend({b.x_min, b.y_min});
+    e.bounds.extend({b.x_max, b.y_max});
+  };
+  if (layer == MapLayer::kDrivableArea) {
+    for (const std::string& t : where.strings(record, "polygon_tokens", rec)) add_polygon(t);
+  } else if (is_polygon_layer(layer)) {
+    add_polygon(where.text(record, "polygon_token", rec));
+  } else {
+    const std::string t = where.text(record, "line_token", rec);
+    const auto it = g.line_index.find(t);
+    if (it == g.line_index.end()) where.fail(rec, "line " + t + " is not in 'line'");
+    e.line = it->second;
+    e.bounds = g.lines[it->second].bounds;
+  }
+  return e;
+}
+
+struct ElementLayer {
+  std::vector<MapElement> elements;
+  std::unordered_map<std::string, std::uint32_t> tokens;  // token -> index into elements
+  GridIndex grid;
+};
+
+ElementLayer read_element_layer(const Where& where, const json& doc, MapLayer layer_id, const Geometry& g) {
+  const std::string_view name = kLayerNames[static_cast<int>(layer_id)];
+  const json& layer = where.list_layer(doc, name);
+  ElementLayer out;
+  std::vector<Box> boxes;
+  for (std::size_t i = 0; i < layer.size(); ++i) {
+    MapElement e = read_element(where, layer[i], record_name(name, layer[i], i), layer_id, g);
+    out.tokens[e.token] = static_cast<std::uint32_t>(out.elements.size());
+    boxes.push_back(e.bounds);
+    out.elements.push_back(std::move(e));
+  }
+  out.grid = GridIndex(boxes, kCellSizeM);
+  return out;
+}
+
+ArclinePath read_arcline_path(const Where& where, const json& p, const std::string& rec) {
+  ArclinePath a;
+  for (const auto& [key, pose] : {std::pair{"start_pose", &a.start_pose}, std::pair{"end_pose", &a.end_pose}}) {
+    const json& v = where.field(p, key, rec);
+    if (!v.is_array() || v.size() != 3) where.fail(rec, std::string("field '") + key + "' is not [x, y, yaw]");
+    *pose = {{where.coordinate(v[0], rec, key), where.coordinate(v[1], rec, key)}, where.number(v[2], rec, key)};
+  }
+  a.shape = where.text(p, "shape", rec);
+  if (a.shape.size() != 3 || a.shape.find_first_not_of("LRS") != std::string::npos) {
+    where.fail(rec, "shape '" + a.shape + "' is not three of L, R, S");
+  }
+  a.radius_m = where.number(where.field(p, "radius", rec), rec, "radius");
+  if (!(a.radius_m >= kMinRadiusM)) where.fail(rec, "radius " + shown(a.radius_m) + " is not >= 0.001 m");
+  const json& lengths = where.field(p, "segment_length", rec);
+  if (!lengths.is_array() || lengths.size() != 3) where.fail(rec, "field 'segment_length' is not 3 lengths");
+  for (int k = 0; k < 3; ++k) {
+    a.segment_length_m[k] = where.number(lengths[k], rec, "segment_length");
+    if (a.segment_length_m[k] < 0.0) where.fail(rec, "segment_length is negative");
+    if (a.segment_length_m[k] > kMaxSegmentLengthM) {
+      where.fail(rec, "segment_length " + shown(a.segment_length_m[k]) + " is longer than 10 km");
+    }
+  }
+  return a;
+}
+
+// {lane_token: [path, ...]}.
+std::unordered_map<std::string, std::vector<ArclinePath>> read_arclines(const Where& where, const json& doc) {
+  std::unordered_map<std::string, std::vector<ArclinePath>> out;
+  const json& arclines = where.object_layer(doc, "arcline_path_3");
+  for (auto it = arclines.begin(); it != arclines.end(); ++it) {
+    const std::string lane = "arcline_path_3 " + it.key();
+    if (!it.value().is_array()) where.fail(lane, "is not a list of paths");
+    std::vector<ArclinePath> paths;
+    for (std::size_t i = 0; i < it.value().size(); ++i) {
+      paths.push_back(read_arcline_path(where, it.value()[i], lane + " path " + std::to_string(i)));
+    }
+    out[it.key()] = std::move(paths);
+  }
+  return out;
+}
+
+// {lane_token: {incoming: [...], outgoing: [...]}}.
+std::unordered_map<std::string, LaneConnectivity> read_connectivity(const Where& where, const json& doc) {
+  std::unordered_map<std::string, LaneConnectivity> out;
+  const json& connectivity = where.object_layer(doc, "connectivity");
+  for (auto it = connectivity.begin(); it != connectivity.end(); ++it) {
+    const std::string rec = "connectivity " + it.key();
+    out[it.key()] = {where.strings(it.value(), "incoming", rec), where.strings(it.value(), "outgoing", rec)};
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string_view map_layer_name(MapLayer layer) { return kLayerNames[static_cast<int>(layer)]; }
@@ -182,17 +386,7 @@ MapExpansion MapExpansion::load(const fs::path& dataroot, const std::string& map
 MapExpansion MapExpansion::load(const fs::path& json_path) {
   const std::string file = json_path.string();
   const Where where(file);
-  json doc;
-  {
-    const std::string text = io::read_file(json_path);
-    try {
-      doc = json::parse(text);
-    } catch (const json::parse_error& e) {
-      throw InputError(located(file, "malformed JSON near byte " + std::to_string(e.byte)));
-    } catch (const json::out_of_range& e) {
-      throw InputError(located(file, io::json_number_overflow_message(text, e)));
-    }
-  }
+  const json doc = parse_map_document(json_path);
   if (!doc.is_object()) throw InputError(located(file, "expected a map expansion object"));
   MapExpansion m;
   m.name_ = json_path.stem().string();
@@ -203,156 +397,20 @@ MapExpansion MapExpansion::load(const fs::path& json_path) {
   if (const auto it = doc.find("canvas_edge"); it != doc.end() && it->is_array() && it->size() == 2) {
     m.canvas_edge_m_ = {where.coordinate((*it)[0], "canvas_edge", "x"), where.coordinate((*it)[1], "canvas_edge", "y")};
   }
-
-  // Nodes.
-  std::unordered_map<std::string, Vec2> nodes;
-  {
-    const json& layer = where.list_layer(doc, "node");
-    nodes.reserve(layer.size());
-    for (std::size_t i = 0; i < layer.size(); ++i) {
-      const std::string rec = record_name("node", layer[i], i);
-      const std::string token = where.text(layer[i], "token", rec);
-      nodes[token] = {where.coordinate(where.field(layer[i], "x", rec), rec, "x"),
-                      where.coordinate(where.field(layer[i], "y", rec), rec, "y")};
-    }
-  }
-  const auto resolve_nodes = [&](const std::vector<std::string>& tokens, const std::string& rec) {
-    std::vector<Vec2> out;
-    out.reserve(tokens.size());
-    for (const std::string& t : tokens) {
-      const auto it = nodes.find(t);
-      if (it == nodes.end()) where.fail(rec, "node " + t + " is not in 'node'");
-      out.push_back(it->second);
-    }
-    return out;
-  };
-
-  // Polygons and lines.
-  std::unordered_map<std::string, std::uint32_t> polygon_index, line_index;
-  {
-    const json& layer = where.list_layer(doc, "polygon");
-    for (std::size_t i = 0; i < layer.size(); ++i) {
-      const std::string rec = record_name("polygon", layer[i], i);
-      MapPolygon p;
-      p.token = where.text(layer[i], "token", rec);
-      p.exterior = resolve_nodes(where.strings(layer[i], "exterior_node_tokens", rec), rec);
-      if (p.exterior.size() < 3) {
-        where.fail(rec, "exterior has " + std::to_string(p.exterior.size()) +
-                            " nodes; a polygon needs at least 3");
-      }
-      const json& holes = where.field(layer[i], "holes", rec);
-      if (!holes.is_array()) where.fail(rec, "field 'holes' is not a list");
-      for (std::size_t h = 0; h < holes.size(); ++h) {
-        std::vector<Vec2> ring = resolve_nodes(where.strings(holes[h], "node_tokens", rec + " hole " + std::to_string(h)), rec);
-        if (ring.empty()) continue;  // the devkit adds only non-empty holes
-        if (ring.size() < 3) {
-          where.fail(rec, "hole " + std::to_string(h) + " has " + std::to_string(ring.size()) +
-                              " nodes; a ring needs at least 3");
-        }
-        p.holes.push_back(std::move(ring));
-      }
-      p.bounds = Box::empty();
-      for (Vec2 v : p.exterior) p.bounds.extend(v);
-      polygon_index[p.token] = static_cast<std::uint32_t>(m.polygons_.size());
-      m.polygons_.push_back(std::move(p));
-    }
-  }
-  {
-    const json& layer = where.list_layer(doc, "line");
-    for (std::size_t i = 0; i < layer.size(); ++i) {
-      const std::string rec = record_name("line", layer[i], i);
-      MapLine l;
-      l.token = where.text(layer[i], "token", rec);
-      l.points = resolve_nodes(where.strings(layer[i], "node_tokens", rec), rec);
-      l.bounds = Box::empty();
-      for (Vec2 v : l.points) l.bounds.extend(v);
-      line_index[l.token] = static_cast<std::uint32_t>(m.lines_.size());
-      m.lines_.push_back(std::move(l));
-    }
-  }
-
-  // Non-geometric layers.
+  // Layers are read in the devkit's order, each resolving its tokens against those
+  // before it: node, then polygon and line, then the non-geometric layers.
+  const NodeTable nodes = read_nodes(where, doc);
+  Geometry geometry = read_geometry(where, doc, nodes);
   for (int li = 0; li < kMapLayerCount; ++li) {
-    const MapLayer layer_id = static_cast<MapLayer>(li);
-    const std::string_view name = kLayerNames[li];
-    const json& layer = where.layer(doc, name);
-    if (!layer.is_array()) throw InputError(located(file, "layer '" + std::string(name) + "' is not a list"));
-    std::vector<Box> boxes;
-    for (std::size_t i = 0; i < layer.size(); ++i) {
-      const std::string rec = record_name(name, layer[i], i);
-      MapElement e;
-      e.token = where.text(layer[i], "token", rec);
-      e.bounds = Box::empty();
-      const auto add_polygon = [&](const std::string& token) {
-        const auto it = polygon_index.find(token);
-        if (it == polygon_index.end()) where.fail(rec, "polygon " + token + " is not in 'polygon'");
-        e.polygons.push_back(it->second);
-        const Box& b = m.polygons_[it->second].bounds;
-        e.bounds.extend({b.x_min, b.y_min});
-        e.bounds.extend({b.x_max, b.y_max});
-      };
-      if (layer_id == MapLayer::kDrivableArea) {
-        for (const std::string& t : where.strings(layer[i], "polygon_tokens", rec)) add_polygon(t);
-      } else if (is_polygon_layer(layer_id)) {
-        add_polygon(where.text(layer[i], "polygon_token", rec));
-      } else {
-        const std::string t = where.text(layer[i], "line_token", rec);
-        const auto it = line_index.find(t);
-        if (it == line_index.end()) where.fail(rec, "line " + t + " is not in 'line'");
-        e.line = it->second;
-        e.bounds = m.lines_[it->second].bounds;
-      }
-      m.layer_tokens_[li][e.token] = static_cast<std::uint32_t>(m.layers_[li].size());
-      boxes.push_back(e.bounds);
-      m.layers_[li].push_back(std::move(e));
-    }
-    m.grids_[li] = GridIndex(boxes, kCellSizeM);
+    ElementLayer layer = read_element_layer(where, doc, static_cast<MapLayer>(li), geometry);
+    m.layers_[li] = std::move(layer.elements);
+    m.layer_tokens_[li] = std::move(layer.tokens);
+    m.grids_[li] = std::move(layer.grid);
   }
-
-  // Arcline paths and connectivity: {lane_token: ...}.
-  {
-    const json& arclines = where.layer(doc, "arcline_path_3");
-    if (!arclines.is_object()) throw InputError(located(file, "layer 'arcline_path_3' is not an object"));
-    for (auto it = arclines.begin(); it != arclines.end(); ++it) {
-      const std::string lane = "arcline_path_3 " + it.key();
-      if (!it.value().is_array()) where.fail(lane, "is not a list of paths");
-      std::vector<ArclinePath> paths;
-      for (std::size_t i = 0; i < it.value().size(); ++i) {
-        const json& p = it.value()[i];
-        const std::string rec = lane + " path " + std::to_string(i);
-        ArclinePath a;
-        for (const auto& [key, pose] : {std::pair{"start_pose", &a.start_pose}, std::pair{"end_pose", &a.end_pose}}) {
-          const json& v = where.field(p, key, rec);
-          if (!v.is_array() || v.size() != 3) where.fail(rec, std::string("field '") + key + "' is not [x, y, yaw]");
-          *pose = {{where.coordinate(v[0], rec, key), where.coordinate(v[1], rec, key)}, where.number(v[2], rec, key)};
-        }
-        a.shape = where.text(p, "shape", rec);
-        if (a.shape.size() != 3 || a.shape.find_first_not_of("LRS") != std::string::npos) {
-          where.fail(rec, "shape '" + a.shape + "' is not three of L, R, S");
-        }
-        a.radius_m = where.number(where.field(p, "radius", rec), rec, "radius");
-        if (!(a.radius_m >= kMinRadiusM)) where.fail(rec, "radius " + shown(a.radius_m) + " is not >= 0.001 m");
-        const json& lengths = where.field(p, "segment_length", rec);
-        if (!lengths.is_array() || lengths.size() != 3) where.fail(rec, "field 'segment_length' is not 3 lengths");
-        for (int k = 0; k < 3; ++k) {
-          a.segment_length_m[k] = where.number(lengths[k], rec, "segment_length");
-          if (a.segment_length_m[k] < 0.0) where.fail(rec, "segment_length is negative");
-          if (a.segment_length_m[k] > kMaxSegmentLengthM) {
-            where.fail(rec, "segment_length " + shown(a.segment_length_m[k]) + " is longer than 10 km");
-          }
-        }
-        paths.push_back(std::move(a));
-      }
-      m.arclines_[it.key()] = std::move(paths);
-    }
-    const json& connectivity = where.layer(doc, "connectivity");
-    if (!connectivity.is_object()) throw InputError(located(file, "layer 'connectivity' is not an object"));
-    for (auto it = connectivity.begin(); it != connectivity.end(); ++it) {
-      const std::string rec = "connectivity " + it.key();
-      m.connectivity_[it.key()] = {where.strings(it.value(), "incoming", rec),
-                                   where.strings(it.value(), "outgoing", rec)};
-    }
-  }
+  m.polygons_ = std::move(geometry.polygons);
+  m.lines_ = std::move(geometry.lines);
+  m.arclines_ = read_arclines(where, doc);
+  m.connectivity_ = read_connectivity(where, doc);
   return m;
 }
 

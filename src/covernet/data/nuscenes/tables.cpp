@@ -49,12 +49,15 @@ TokenIndex index_tokens(const TableFile& f, const std::vector<Record>& records) 
   return index;
 }
 
+// Whether a link may be empty ("" or null): prev and next may, other links may not.
+enum class Link { kRequired, kMayBeEmpty };
+
 // Resolves a link; nullopt (an empty link) stays kNoRecord when allowed.
 RecordIndex resolve(const TableFile& f, std::size_t index, const Token& record_token,
                     const char* field, const std::optional<Token>& target,
-                    const TokenIndex& target_index, const char* target_table, bool may_be_empty) {
+                    const TokenIndex& target_index, const char* target_table, Link link) {
   if (!target) {
-    if (may_be_empty) return kNoRecord;
+    if (link == Link::kMayBeEmpty) return kNoRecord;
     throw InputError(located(f.record(index, record_token), std::string("field '") + field +
                                                                 "' is empty"));
   }
@@ -65,6 +68,22 @@ RecordIndex resolve(const TableFile& f, std::size_t index, const Token& record_t
                                  ", which is not in " + target_table + ".json"));
   }
   return *found;
+}
+
+// A record's links to the two ends of its chain in a table read after its own: a
+// scene's first and last sample, an instance's first and last annotation.
+using ChainEndLinks = std::array<std::optional<Token>, 2>;  // first, last
+
+// Resolves records[i].*first and .*last (both required) once the target is indexed.
+template <typename Record>
+void link_chain_ends(const TableFile& f, std::vector<Record>& records, const std::vector<ChainEndLinks>& links,
+                     RecordIndex Record::*first, const char* first_field, RecordIndex Record::*last,
+                     const char* last_field, const TokenIndex& target_index, const char* target_table) {
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    Record& r = records[i];
+    r.*first = resolve(f, i, r.token, first_field, links[i][0], target_index, target_table, Link::kRequired);
+    r.*last = resolve(f, i, r.token, last_field, links[i][1], target_index, target_table, Link::kRequired);
+  }
 }
 
 class Timer {
@@ -159,6 +178,274 @@ std::uint32_t count(const FlatRecord& r, const char* key) {
 
 }  // namespace
 
+namespace detail {
+
+// The steps of Tables::load, run in the order declared: each table's links point into
+// tables already read and indexed, except in two pairs that name each other, scene <->
+// sample and instance <-> sample_annotation. The first of a pair keeps its links to the
+// second (scene_links_, instance_links_) until the second is indexed.
+class TablesLoader {
+ public:
+  TablesLoader(const fs::path& dir, bool show_progress, Tables& t)
+      : dir_(dir), show_progress_(show_progress), t_(t) {}
+
+  void read_category();
+  void read_log();
+  void read_map();
+  void read_scene();
+  void read_sample();      // then resolves scene -> first / last sample
+  void read_instance();
+  void read_annotation();  // then resolves instance -> first / last annotation
+  void read_ego_pose();
+  void index_annotations();
+
+ private:
+  using SampleLinks = std::array<std::optional<Token>, 3>;      // scene, prev, next
+  using AnnotationLinks = std::array<std::optional<Token>, 2>;  // prev, next
+
+  // Reads every record of `f` with `read_record` (which appends it to `records`), then
+  // indexes their tokens, timed for the progress line.
+  template <typename Record, typename ReadRecord>
+  TokenIndex read_indexed(const TableFile& f, std::vector<Record>& records, const ReadRecord& read_record) const {
+    Timer timer(show_progress_, f);
+    read_json_records(f.path, f.table, read_record);
+    TokenIndex index = index_tokens(f, records);
+    timer.done(records.size());
+    return index;
+  }
+
+  void link_samples(const TableFile& f, const std::vector<SampleLinks>& links);
+  void check_sample_order(const TableFile& f) const;
+  void link_annotation(std::size_t i, const AnnotationLinks& links);
+  void check_annotation_track(std::size_t i) const;
+  void check_annotation_order(std::size_t i) const;
+
+  const fs::path& dir_;
+  const bool show_progress_;
+  Tables& t_;
+  TokenIndex category_index_, log_index_;
+  // Kept for the links resolved, and the messages written, after their table is read.
+  TableFile scene_file_, instance_file_, annotation_file_;
+  std::vector<ChainEndLinks> scene_links_;     // first, last sample
+  std::vector<ChainEndLinks> instance_links_;  // first, last annotation
+};
+
+void TablesLoader::read_category() {
+  category_index_ = read_indexed(table_file(dir_, "category"), t_.category, [&](const FlatRecord& r) {
+    t_.category.push_back({r.token("token"), r.text("name")});
+  });
+}
+
+void TablesLoader::read_log() {
+  log_index_ = read_indexed(table_file(dir_, "log"), t_.log, [&](const FlatRecord& r) {
+    // The location names the map, and maps/expansion/<location>.json is read: it must
+    // be a plain file name.
+    const std::string location =
+        safe_file_stem(r.text("location"), "field 'location' (a map name)", r.where());
+    t_.log.push_back({r.token("token"), location, r.text_or("date_captured", "")});
+  });
+}
+
+void TablesLoader::read_map() {
+  const TableFile f = table_file(dir_, "map");
+  read_indexed(f, t_.map, [&](const FlatRecord& r) {
+    MapRecord m{r.token("token"), r.text_or("filename", ""), {}};
+    for (const std::string& s : r.strings("log_tokens")) {
+      const auto lt = Token::parse(s);
+      if (!lt) r.fail("log_tokens", "holds '" + s + "', not a token of 32 hex digits");
+      m.logs.push_back(resolve(f, r.index(), m.token, "log_tokens", lt, log_index_, "log", Link::kRequired));
+    }
+    t_.map.push_back(std::move(m));
+  });
+}
+
+void TablesLoader::read_scene() {
+  scene_file_ = table_file(dir_, "scene");
+  const TableFile& f = scene_file_;
+  t_.scene_index_ = read_indexed(f, t_.scene, [&](const FlatRecord& r) {
+    SceneRecord s;
+    s.token = r.token("token");
+    s.name = r.text("name");
+    s.description = r.text_or("description", "");
+    s.log = resolve(f, r.index(), s.token, "log_token", r.token("log_token"), log_index_, "log",
+                    Link::kRequired);
+    s.nbr_samples = count(r, "nbr_samples");
+    scene_links_.push_back({r.link("first_sample_token"), r.link("last_sample_token")});
+    t_.scene.push_back(std::move(s));
+  });
+}
+
+void TablesLoader::read_sample() {
+  const TableFile f = table_file(dir_, "sample");
+  Timer timer(show_progress_, f);
+  std::vector<SampleLinks> links;
+  read_json_records(f.path, f.table, [&](const FlatRecord& r) {
+    SampleRecord s;
+    s.token = r.token("token");
+    s.timestamp_us = timestamp(r, "timestamp");
+    links.push_back({r.link("scene_token"), r.link("prev"), r.link("next")});
+    t_.sample.push_back(s);
+  });
+  t_.sample_index_ = index_tokens(f, t_.sample);
+  link_samples(f, links);
+  check_sample_order(f);
+  link_chain_ends(scene_file_, t_.scene, scene_links_, &SceneRecord::first_sample, "first_sample_token",
+                  &SceneRecord::last_sample, "last_sample_token", t_.sample_index_, "sample");
+  timer.done(t_.sample.size());
+}
+
+void TablesLoader::link_samples(const TableFile& f, const std::vector<SampleLinks>& links) {
+  for (std::size_t i = 0; i < t_.sample.size(); ++i) {
+    SampleRecord& s = t_.sample[i];
+    s.scene = resolve(f, i, s.token, "scene_token", links[i][0], t_.scene_index_, "scene",
+                      Link::kRequired);
+    s.prev = resolve(f, i, s.token, "prev", links[i][1], t_.sample_index_, "sample", Link::kMayBeEmpty);
+    s.next = resolve(f, i, s.token, "next", links[i][2], t_.sample_index_, "sample", Link::kMayBeEmpty);
+  }
+}
+
+// prev strictly earlier, next strictly later: the chains have no cycles, so walking them
+// (the helper's past and future) always ends.
+void TablesLoader::check_sample_order(const TableFile& f) const {
+  for (std::size_t i = 0; i < t_.sample.size(); ++i) {
+    const SampleRecord& s = t_.sample[i];
+    for (const auto& [field, other, later] : {std::tuple{"prev", s.prev, false}, std::tuple{"next", s.next, true}}) {
+      if (other == kNoRecord) continue;
+      const std::int64_t there = t_.sample[other].timestamp_us;
+      if (later ? there <= s.timestamp_us : there >= s.timestamp_us) {
+        throw InputError(located(f.record(i, s.token),
+                                 std::string("field '") + field + "' links sample " + t_.sample[other].token.str() +
+                                     " of timestamp " + std::to_string(there) + ", not " +
+                                     (later ? "later" : "earlier") + " than this sample's " +
+                                     std::to_string(s.timestamp_us)));
+      }
+    }
+  }
+}
+
+void TablesLoader::read_instance() {
+  instance_file_ = table_file(dir_, "instance");
+  const TableFile& f = instance_file_;
+  t_.instance_index_ = read_indexed(f, t_.instance, [&](const FlatRecord& r) {
+    InstanceRecord s;
+    s.token = r.token("token");
+    s.category = resolve(f, r.index(), s.token, "category_token", r.token("category_token"),
+                         category_index_, "category", Link::kRequired);
+    s.nbr_annotations = count(r, "nbr_annotations");
+    instance_links_.push_back({r.link("first_annotation_token"), r.link("last_annotation_token")});
+    t_.instance.push_back(s);
+  });
+}
+
+void TablesLoader::read_annotation() {
+  annotation_file_ = table_file(dir_, "sample_annotation");
+  const TableFile& f = annotation_file_;
+  Timer timer(show_progress_, f);
+  std::vector<AnnotationLinks> links;
+  read_json_records(f.path, f.table, [&](const FlatRecord& r) {
+    AnnotationRecord a;
+    a.token = r.token("token");
+    a.sample = resolve(f, r.index(), a.token, "sample_token", r.token("sample_token"),
+                       t_.sample_index_, "sample", Link::kRequired);
+    a.instance = resolve(f, r.index(), a.token, "instance_token", r.token("instance_token"),
+                         t_.instance_index_, "instance", Link::kRequired);
+    a.translation = coordinates<3>(r, "translation");
+    a.size_m = box_size(r, "size");
+    a.rotation = rotation(r, "rotation");
+    links.push_back({r.link("prev"), r.link("next")});
+    t_.sample_annotation.push_back(a);
+  });
+  t_.annotation_index_ = index_tokens(f, t_.sample_annotation);
+  // Record by record (not link all, then check all), so that of several defects the
+  // first record's is reported.
+  for (std::size_t i = 0; i < t_.sample_annotation.size(); ++i) {
+    link_annotation(i, links[i]);
+    check_annotation_track(i);
+    check_annotation_order(i);
+  }
+  link_chain_ends(instance_file_, t_.instance, instance_links_, &InstanceRecord::first_annotation,
+                  "first_annotation_token", &InstanceRecord::last_annotation, "last_annotation_token",
+                  t_.annotation_index_, "sample_annotation");
+  timer.done(t_.sample_annotation.size());
+}
+
+void TablesLoader::link_annotation(std::size_t i, const AnnotationLinks& links) {
+  AnnotationRecord& a = t_.sample_annotation[i];
+  a.prev = resolve(annotation_file_, i, a.token, "prev", links[0], t_.annotation_index_,
+                   "sample_annotation", Link::kMayBeEmpty);
+  a.next = resolve(annotation_file_, i, a.token, "next", links[1], t_.annotation_index_,
+                   "sample_annotation", Link::kMayBeEmpty);
+}
+
+// The devkit walks prev/next and trusts them: a link to another agent would mix two
+// tracks into one past, so it is an error here.
+void TablesLoader::check_annotation_track(std::size_t i) const {
+  const AnnotationRecord& a = t_.sample_annotation[i];
+  for (const auto& [field, other] : {std::pair{"prev", a.prev}, std::pair{"next", a.next}}) {
+    if (other != kNoRecord && t_.sample_annotation[other].instance != a.instance) {
+      throw InputError(located(annotation_file_.record(i, a.token),
+                               std::string("field '") + field + "' links annotation " +
+                                   t_.sample_annotation[other].token.str() + " of another instance"));
+    }
+  }
+}
+
+// As for samples: prev in an earlier sample, next in a later one (no cycles).
+void TablesLoader::check_annotation_order(std::size_t i) const {
+  const AnnotationRecord& a = t_.sample_annotation[i];
+  const std::int64_t now_us = t_.sample[a.sample].timestamp_us;
+  for (const auto& [field, other, later] : {std::tuple{"prev", a.prev, false}, std::tuple{"next", a.next, true}}) {
+    if (other == kNoRecord) continue;
+    const std::int64_t there = t_.sample[t_.sample_annotation[other].sample].timestamp_us;
+    if (later ? there <= now_us : there >= now_us) {
+      throw InputError(located(annotation_file_.record(i, a.token),
+                               std::string("field '") + field + "' links annotation " +
+                                   t_.sample_annotation[other].token.str() + " of a sample at " +
+                                   std::to_string(there) + ", not " + (later ? "later" : "earlier") +
+                                   " than this annotation's sample at " + std::to_string(now_us)));
+    }
+  }
+}
+
+void TablesLoader::read_ego_pose() {
+  const TableFile f = table_file(dir_, "ego_pose");
+  Timer timer(show_progress_, f);
+  read_json_records(f.path, f.table, [&](const FlatRecord& r) {
+    t_.ego_pose.push_back({r.token("token"), timestamp(r, "timestamp"), coordinates<3>(r, "translation"),
+                           rotation(r, "rotation")});
+  });
+  timer.done(t_.ego_pose.size());
+}
+
+// Derived indexes: (sample, instance) -> annotation, and each sample's annotations.
+void TablesLoader::index_annotations() {
+  const std::size_t n_ann = t_.sample_annotation.size();
+  t_.instance_sample_.reserve(n_ann);
+  std::vector<std::uint32_t> per_sample(t_.sample.size() + 1, 0);
+  for (std::size_t i = 0; i < n_ann; ++i) {
+    const AnnotationRecord& a = t_.sample_annotation[i];
+    t_.instance_sample_.push_back(
+        {(static_cast<std::uint64_t>(a.sample) << 32) | a.instance, static_cast<RecordIndex>(i)});
+    ++per_sample[a.sample + 1];
+  }
+  std::sort(t_.instance_sample_.begin(), t_.instance_sample_.end());
+  for (std::size_t i = 1; i < t_.instance_sample_.size(); ++i) {
+    if (t_.instance_sample_[i].first == t_.instance_sample_[i - 1].first) {
+      const RecordIndex a = std::max(t_.instance_sample_[i].second, t_.instance_sample_[i - 1].second);
+      throw InputError(located(annotation_file_.record(a, t_.sample_annotation[a].token),
+                               "a second annotation of the same instance in the same sample"));
+    }
+  }
+  for (std::size_t s = 0; s < t_.sample.size(); ++s) per_sample[s + 1] += per_sample[s];
+  t_.sample_anns_begin_ = per_sample;
+  t_.sample_anns_.resize(n_ann);
+  for (std::size_t i = 0; i < n_ann; ++i) {
+    t_.sample_anns_[per_sample[t_.sample_annotation[i].sample]++] = static_cast<RecordIndex>(i);
+  }
+}
+
+}  // namespace detail
+
 Tables Tables::load(const fs::path& dataroot, const std::string& version,
                     const LoadOptions& options) {
   const fs::path dir = dataroot / version;
@@ -169,223 +456,16 @@ Tables Tables::load(const fs::path& dataroot, const std::string& version,
   Tables t;
   t.dataroot_ = dataroot;
   t.version_ = version;
-  const bool show = options.show_progress;
-
-  // category, log, map.
-  TokenIndex category_index, log_index;
-  {
-    const TableFile f = table_file(dir, "category");
-    Timer timer(show, f);
-    read_json_records(f.path, f.table, [&](const FlatRecord& r) {
-      t.category.push_back({r.token("token"), r.text("name")});
-    });
-    category_index = index_tokens(f, t.category);
-    timer.done(t.category.size());
-  }
-  {
-    const TableFile f = table_file(dir, "log");
-    Timer timer(show, f);
-    read_json_records(f.path, f.table, [&](const FlatRecord& r) {
-      // The location names the map, and maps/expansion/<location>.json is read: it must
-      // be a plain file name.
-      const std::string location =
-          safe_file_stem(r.text("location"), "field 'location' (a map name)", r.where());
-      t.log.push_back({r.token("token"), location, r.text_or("date_captured", "")});
-    });
-    log_index = index_tokens(f, t.log);
-    timer.done(t.log.size());
-  }
-  {
-    const TableFile f = table_file(dir, "map");
-    Timer timer(show, f);
-    read_json_records(f.path, f.table, [&](const FlatRecord& r) {
-      MapRecord m{r.token("token"), r.text_or("filename", ""), {}};
-      for (const std::string& s : r.strings("log_tokens")) {
-        const auto lt = Token::parse(s);
-        if (!lt) r.fail("log_tokens", "holds '" + s + "', not a token of 32 hex digits");
-        m.logs.push_back(resolve(f, r.index(), m.token, "log_tokens", lt, log_index, "log", false));
-      }
-      t.map.push_back(std::move(m));
-    });
-    index_tokens(f, t.map);
-    timer.done(t.map.size());
-  }
-
-  // scene and sample link to each other: read both, then resolve.
-  std::vector<std::array<std::optional<Token>, 2>> scene_links;    // first, last sample
-  std::vector<std::array<std::optional<Token>, 3>> sample_links;   // scene, prev, next
-  const TableFile scene_file = table_file(dir, "scene");
-  {
-    Timer timer(show, scene_file);
-    read_json_records(scene_file.path, scene_file.table, [&](const FlatRecord& r) {
-      SceneRecord s;
-      s.token = r.token("token");
-      s.name = r.text("name");
-      s.description = r.text_or("description", "");
-      s.log = resolve(scene_file, r.index(), s.token, "log_token", r.token("log_token"), log_index,
-                      "log", false);
-      s.nbr_samples = count(r, "nbr_samples");
-      scene_links.push_back({r.link("first_sample_token"), r.link("last_sample_token")});
-      t.scene.push_back(std::move(s));
-    });
-    t.scene_index_ = index_tokens(scene_file, t.scene);
-    timer.done(t.scene.size());
-  }
-  const TableFile sample_file = table_file(dir, "sample");
-  {
-    Timer timer(show, sample_file);
-    read_json_records(sample_file.path, sample_file.table, [&](const FlatRecord& r) {
-      SampleRecord s;
-      s.token = r.token("token");
-      s.timestamp_us = timestamp(r, "timestamp");
-      sample_links.push_back({r.link("scene_token"), r.link("prev"), r.link("next")});
-      t.sample.push_back(s);
-    });
-    t.sample_index_ = index_tokens(sample_file, t.sample);
-    for (std::size_t i = 0; i < t.sample.size(); ++i) {
-      SampleRecord& s = t.sample[i];
-      s.scene = resolve(sample_file, i, s.token, "scene_token", sample_links[i][0], t.scene_index_,
-                        "scene", false);
-      s.prev = resolve(sample_file, i, s.token, "prev", sample_links[i][1], t.sample_index_,
-                       "sample", true);
-      s.next = resolve(sample_file, i, s.token, "next", sample_links[i][2], t.sample_index_,
-                       "sample", true);
-    }
-    // prev strictly earlier, next strictly later: the chains have no cycles, so walking
-    // them (the helper's past and future) always ends.
-    for (std::size_t i = 0; i < t.sample.size(); ++i) {
-      const SampleRecord& s = t.sample[i];
-      for (const auto& [field, other, later] : {std::tuple{"prev", s.prev, false}, std::tuple{"next", s.next, true}}) {
-        if (other == kNoRecord) continue;
-        const std::int64_t there = t.sample[other].timestamp_us;
-        if (later ? there <= s.timestamp_us : there >= s.timestamp_us) {
-          throw InputError(located(sample_file.record(i, s.token),
-                                   std::string("field '") + field + "' links sample " + t.sample[other].token.str() +
-                                       " of timestamp " + std::to_string(there) + ", not " +
-                                       (later ? "later" : "earlier") + " than this sample's " +
-                                       std::to_string(s.timestamp_us)));
-        }
-      }
-    }
-    for (std::size_t i = 0; i < t.scene.size(); ++i) {
-      SceneRecord& s = t.scene[i];
-      s.first_sample = resolve(scene_file, i, s.token, "first_sample_token", scene_links[i][0],
-                               t.sample_index_, "sample", false);
-      s.last_sample = resolve(scene_file, i, s.token, "last_sample_token", scene_links[i][1],
-                              t.sample_index_, "sample", false);
-    }
-    timer.done(t.sample.size());
-  }
-
-  // instance and sample_annotation link to each other too.
-  std::vector<std::array<std::optional<Token>, 2>> instance_links;  // first, last annotation
-  const TableFile instance_file = table_file(dir, "instance");
-  {
-    Timer timer(show, instance_file);
-    read_json_records(instance_file.path, instance_file.table, [&](const FlatRecord& r) {
-      InstanceRecord s;
-      s.token = r.token("token");
-      s.category = resolve(instance_file, r.index(), s.token, "category_token",
-                           r.token("category_token"), category_index, "category", false);
-      s.nbr_annotations = count(r, "nbr_annotations");
-      instance_links.push_back({r.link("first_annotation_token"), r.link("last_annotation_token")});
-      t.instance.push_back(s);
-    });
-    t.instance_index_ = index_tokens(instance_file, t.instance);
-    timer.done(t.instance.size());
-  }
-  const TableFile ann_file = table_file(dir, "sample_annotation");
-  {
-    Timer timer(show, ann_file);
-    std::vector<std::array<std::optional<Token>, 2>> ann_links;  // prev, next
-    read_json_records(ann_file.path, ann_file.table, [&](const FlatRecord& r) {
-      AnnotationRecord a;
-      a.token = r.token("token");
-      a.sample = resolve(ann_file, r.index(), a.token, "sample_token", r.token("sample_token"),
-                         t.sample_index_, "sample", false);
-      a.instance = resolve(ann_file, r.index(), a.token, "instance_token",
-                           r.token("instance_token"), t.instance_index_, "instance", false);
-      a.translation = coordinates<3>(r, "translation");
-      a.size_m = box_size(r, "size");
-      a.rotation = rotation(r, "rotation");
-      ann_links.push_back({r.link("prev"), r.link("next")});
-      t.sample_annotation.push_back(a);
-    });
-    t.annotation_index_ = index_tokens(ann_file, t.sample_annotation);
-    for (std::size_t i = 0; i < t.sample_annotation.size(); ++i) {
-      AnnotationRecord& a = t.sample_annotation[i];
-      a.prev = resolve(ann_file, i, a.token, "prev", ann_links[i][0], t.annotation_index_,
-                       "sample_annotation", true);
-      a.next = resolve(ann_file, i, a.token, "next", ann_links[i][1], t.annotation_index_,
-                       "sample_annotation", true);
-      // The devkit walks prev/next and trusts them: a link to another agent would mix
-      // two tracks into one past, so it is an error here.
-      for (const auto& [field, other] : {std::pair{"prev", a.prev}, std::pair{"next", a.next}}) {
-        if (other != kNoRecord && t.sample_annotation[other].instance != a.instance) {
-          throw InputError(located(ann_file.record(i, a.token),
-                                   std::string("field '") + field + "' links annotation " +
-                                       t.sample_annotation[other].token.str() +
-                                       " of another instance"));
-        }
-      }
-      // As for samples: prev in an earlier sample, next in a later one (no cycles).
-      const std::int64_t now_us = t.sample[a.sample].timestamp_us;
-      for (const auto& [field, other, later] : {std::tuple{"prev", a.prev, false}, std::tuple{"next", a.next, true}}) {
-        if (other == kNoRecord) continue;
-        const std::int64_t there = t.sample[t.sample_annotation[other].sample].timestamp_us;
-        if (later ? there <= now_us : there >= now_us) {
-          throw InputError(located(ann_file.record(i, a.token),
-                                   std::string("field '") + field + "' links annotation " +
-                                       t.sample_annotation[other].token.str() + " of a sample at " +
-                                       std::to_string(there) + ", not " + (later ? "later" : "earlier") +
-                                       " than this annotation's sample at " + std::to_string(now_us)));
-        }
-      }
-    }
-    for (std::size_t i = 0; i < t.instance.size(); ++i) {
-      InstanceRecord& s = t.instance[i];
-      s.first_annotation = resolve(instance_file, i, s.token, "first_annotation_token",
-                                   instance_links[i][0], t.annotation_index_, "sample_annotation", false);
-      s.last_annotation = resolve(instance_file, i, s.token, "last_annotation_token",
-                                  instance_links[i][1], t.annotation_index_, "sample_annotation", false);
-    }
-    timer.done(t.sample_annotation.size());
-  }
-
-  if (options.load_ego_pose) {
-    const TableFile f = table_file(dir, "ego_pose");
-    Timer timer(show, f);
-    read_json_records(f.path, f.table, [&](const FlatRecord& r) {
-      t.ego_pose.push_back({r.token("token"), timestamp(r, "timestamp"), coordinates<3>(r, "translation"),
-                            rotation(r, "rotation")});
-    });
-    timer.done(t.ego_pose.size());
-  }
-
-  // Derived indexes: (sample, instance) -> annotation, and each sample's annotations.
-  const std::size_t n_ann = t.sample_annotation.size();
-  t.instance_sample_.reserve(n_ann);
-  std::vector<std::uint32_t> per_sample(t.sample.size() + 1, 0);
-  for (std::size_t i = 0; i < n_ann; ++i) {
-    const AnnotationRecord& a = t.sample_annotation[i];
-    t.instance_sample_.push_back(
-        {(static_cast<std::uint64_t>(a.sample) << 32) | a.instance, static_cast<RecordIndex>(i)});
-    ++per_sample[a.sample + 1];
-  }
-  std::sort(t.instance_sample_.begin(), t.instance_sample_.end());
-  for (std::size_t i = 1; i < t.instance_sample_.size(); ++i) {
-    if (t.instance_sample_[i].first == t.instance_sample_[i - 1].first) {
-      const RecordIndex a = std::max(t.instance_sample_[i].second, t.instance_sample_[i - 1].second);
-      throw InputError(located(ann_file.record(a, t.sample_annotation[a].token),
-                               "a second annotation of the same instance in the same sample"));
-    }
-  }
-  for (std::size_t s = 0; s < t.sample.size(); ++s) per_sample[s + 1] += per_sample[s];
-  t.sample_anns_begin_ = per_sample;
-  t.sample_anns_.resize(n_ann);
-  for (std::size_t i = 0; i < n_ann; ++i) {
-    t.sample_anns_[per_sample[t.sample_annotation[i].sample]++] = static_cast<RecordIndex>(i);
-  }
+  detail::TablesLoader loader(dir, options.show_progress, t);
+  loader.read_category();
+  loader.read_log();
+  loader.read_map();
+  loader.read_scene();
+  loader.read_sample();
+  loader.read_instance();
+  loader.read_annotation();
+  if (options.load_ego_pose) loader.read_ego_pose();
+  loader.index_annotations();
   return t;
 }
 

@@ -83,6 +83,10 @@ struct LoadOptions {
   bool show_progress = false;  // a line per table on stderr
 };
 
+namespace detail {
+class TablesLoader;  // the steps of Tables::load (tables.cpp)
+}
+
 class Tables {
  public:
   // Loads DIR/VERSION/*.json. Throws InputError for a missing table file, malformed
@@ -121,6 +125,8 @@ class Tables {
   }
 
  private:
+  friend class detail::TablesLoader;
+
   std::filesystem::path dataroot_;
   std::string version_;
   TokenIndex scene_index_, sample_index_, instance_index_, annotation_index_;
