@@ -41,7 +41,7 @@ include(cmake/covernet.cmake)
 # Torch: Debian's libtorch-dev (CPU). Without it the learned models, training and the
 # experiment's learned stages are left out and everything else still builds and tests.
 find_package(Torch QUIET)
-set(COVERNET_MODULES core io geometry trajset data predict eval raster synth viz)
+set(COVERNET_MODULES core io geometry trajset data predict eval raster synth viz config)
 if(Torch_FOUND)
   message(STATUS "covernet: libtorch ${Torch_VERSION} found: building model/ and train/")
   list(APPEND COVERNET_MODULES model train)

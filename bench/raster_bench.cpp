@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 namespace ns = covernet::data::nuscenes;
 using covernet::raster::FadeMode;
 using covernet::raster::Rasterizer;
-using covernet::raster::RasterParams;
+using covernet::raster::RasterOptions;
 
 namespace {
 
@@ -112,7 +112,7 @@ int main(int argc, char** argv) {
   for (bool parity : {false, true}) {
     if ((parity && paths == "fast") || (!parity && paths == "parity")) continue;
     for (FadeMode fade : {FadeMode::kSaturation, FadeMode::kValue}) {
-      RasterParams p;
+      RasterOptions p;
       p.history_s = 1.0;
       p.fade = fade;
       p.devkit_parity = parity;

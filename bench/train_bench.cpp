@@ -41,9 +41,9 @@ double median(std::vector<double> v) {
 
 double cpp_step_s(const std::string& backbone, int size, int batch, int steps) {
   model::ModelConfig config;
-  config.kind = "mtp";
+  config.kind = covernet::config::ModelKind::kMtp;
   config.num_modes = 3;
-  config.backbone = backbone;
+  config.backbone = *covernet::config::parse<covernet::config::Backbone>(backbone);
   config.input_rows = size;
   config.input_cols = size;
   torch::manual_seed(0);
@@ -98,8 +98,8 @@ json python_step(const std::string& backbone, int size, int batch, int steps, in
 
 // Loader throughput in samples/s: real mini_train samples rastered at `size`, batches of 8.
 json loader_rate(const data::nuscenes::Tables& tables, int size, int threads) {
-  raster::RasterParams params;
-  params.resolution_m = 50.0 / size;  // the default 50 m x 50 m view at `size` pixels
+  raster::RasterOptions params;
+  params.resolution_m_per_px = 50.0 / size;  // the default 50 m x 50 m view at `size` pixels
   train::SplitSamples split = train::load_split_samples(tables, "mini_train", 12, 96);
   train::LoaderOptions o;
   o.rows = params.rows();

@@ -30,6 +30,8 @@
 
 #include "covernet/trajset/candidate_sampler.hpp"
 #include "covernet/trajset/control_profiles.hpp"
+#include "covernet/trajset/detail/profile_cover.hpp"
+#include "covernet/trajset/detail/profile_table.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
 #include "covernet/trajset/hybrid_set.hpp"
@@ -178,7 +180,7 @@ void dynamic_hybrid_section() {
   std::printf("\n== dynamic / hybrid sets, %zu candidates, %zu profiles (lat -4..4, lon -4..3 by 0.25 m/s^2) ==\n",
               kN, profiles.size());
   const auto start = std::chrono::steady_clock::now();
-  const ProfileTable table(model, profiles, speeds);
+  const detail::ProfileTable table(model, profiles, speeds);
   const double table_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::size_t knots = 0;
   for (std::size_t k = 0; k < 4096; ++k) knots += table.has_knot(k);
@@ -189,11 +191,11 @@ void dynamic_hybrid_section() {
   std::printf("%8s %9s %9s %10s %9s %9s %7s %11s %9s %9s %9s\n", "epsilon", "relation", "Mpairs/s",
               "pairs", "profiles", "dyn cov", "fixed+", "hybrid K", "fixed K", "greedy s", "leftover s");
   for (double eps : {1.0, 2.0, 4.0, 8.0}) {
-    const CoverRelation relation = profile_cover_relation(table, sampled.futures, speeds, eps, false);
+    const detail::CoverRelation relation = detail::profile_cover_relation(table, sampled.futures, speeds, eps, false);
     DynamicCoverOptions options;
     options.epsilon_m = eps;
     options.show_progress = false;
-    const DynamicCoverResult cover = greedy_profile_cover(relation, options);
+    const DynamicCoverResult cover = detail::greedy_profile_cover(relation, options);
     std::vector<std::size_t> left;
     for (std::size_t i = 0; i < kN; ++i) {
       if (!cover.covered[i]) left.push_back(i);

@@ -6,13 +6,13 @@
 
 #include <fstream>
 
+#include "covernet/config/train_config.hpp"
 #include "covernet/core/error.hpp"
-#include "covernet/train/train.hpp"
-#include "covernet/train/trainer.hpp"
 #include "../io/mutation_fuzz.hpp"
+#include "field_path_check.hpp"
 #include "../support/test_paths.hpp"
 
-namespace covernet::train {
+namespace covernet::config {
 namespace {
 
 namespace fs = std::filesystem;
@@ -35,12 +35,14 @@ TEST(TrainConfigFuzz, MutatedConfigsParseOrNameTheFieldAtFault) {
   const fs::path dir = covernet::testing::temp_dir("train_config_fuzz");
   const fs::path file = dir / "config.json";
   fuzz::run({minimal.dump(2), rich.dump(2)}, fuzz::scaled(4000), 51,
-            {"train_config", file.string(), {"field '", "raster: ", "model", "byte ", "line ", "top level", "'"}},
+            {"train_config", file.string(), {file.string() + ": "}},
             [&](const std::string& input) {
               std::ofstream(file, std::ios::binary | std::ios::trunc) << input;
-              const TrainConfig c = load_train_config(file);
+              // The message names the field at fault by its path in the file.
+              const TrainConfig c = covernet::testing::parse_naming_the_field(
+                  file.string(), input, [&] { return load_train_config(file); });
               // What parses is a config the trainer accepts, and writes back the same.
-              if (const std::string problem = validate_train_config_with_raster(c); !problem.empty()) {
+              if (const std::string problem = c.validate(); !problem.empty()) {
                 throw std::logic_error("parsed but invalid: " + problem);
               }
               if (to_json(parse_train_config(to_json(c), "again")) != to_json(c)) {
@@ -51,4 +53,4 @@ TEST(TrainConfigFuzz, MutatedConfigsParseOrNameTheFieldAtFault) {
 }
 
 }  // namespace
-}  // namespace covernet::train
+}  // namespace covernet::config

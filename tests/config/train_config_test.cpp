@@ -1,12 +1,11 @@
 #include <gtest/gtest.h>
 
+#include "covernet/config/train_config.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
-#include "covernet/train/train.hpp"
-#include "covernet/train/trainer.hpp"
 #include "../support/test_paths.hpp"
 
-namespace covernet::train {
+namespace covernet::config {
 namespace {
 
 using nlohmann::json;
@@ -32,7 +31,7 @@ TEST(TrainConfig, DefaultsAreThePapersRecipe) {
   EXPECT_EQ(c.version, "v1.0-trainval");
   EXPECT_EQ(c.train_split, "train");
   EXPECT_EQ(c.val_split, "val");
-  EXPECT_EQ(c.optimizer, "sgd");
+  EXPECT_EQ(c.optimizer, Optimizer::kSgd);
   EXPECT_DOUBLE_EQ(c.lr, 1e-4);
   EXPECT_DOUBLE_EQ(c.momentum, 0.9);
   EXPECT_DOUBLE_EQ(c.weight_decay, 5e-4);
@@ -40,7 +39,7 @@ TEST(TrainConfig, DefaultsAreThePapersRecipe) {
   EXPECT_EQ(c.epochs, 20);
   EXPECT_TRUE(c.lr_drop_epochs.empty());
   EXPECT_EQ(c.raster.rows(), 500);
-  EXPECT_EQ(c.model.kind, "mtp");
+  EXPECT_EQ(c.model.kind, ModelKind::kMtp);
   EXPECT_EQ(c.model.num_modes, 3);
 }
 
@@ -60,7 +59,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   j["checkpoint_every_steps"] = 500;
   j["data"]["max_train_samples"] = 100;
   const TrainConfig c = parse_train_config(j, "cfg.json");
-  EXPECT_EQ(c.optimizer, "adam");
+  EXPECT_EQ(c.optimizer, Optimizer::kAdam);
   EXPECT_DOUBLE_EQ(c.lr, 3e-4);
   EXPECT_EQ(c.lr_drop_epochs, (std::vector<int>{10, 15}));
   EXPECT_EQ(c.raster.fade, raster::FadeMode::kValue);
@@ -82,54 +81,73 @@ TEST(TrainConfig, RoundTripsThroughJson) {
 TEST(TrainConfig, ErrorsNameTheField) {
   json j = minimal();
   j["optimizer"] = {{"lr", -1.0}};
-  EXPECT_NE(error_of(j).find("'optimizer.lr'"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: optimizer.lr = -1.000000: must be > 0"), std::string::npos) << error_of(j);
   j = minimal();
   j["optimizer"] = {{"name", "rmsprop"}};
-  EXPECT_NE(error_of(j).find("'optimizer.name'"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: optimizer.name: 'rmsprop' is not one of sgd, adam"), std::string::npos) << error_of(j);
   j = minimal();
   j["batch_sise"] = 3;
-  EXPECT_NE(error_of(j).find("unknown field 'batch_sise'"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: batch_sise: unknown field"), std::string::npos) << error_of(j);
   j = minimal();
   j["epochs"] = "ten";
-  EXPECT_NE(error_of(j).find("field 'epochs': expected an integer"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: epochs: expected an integer"), std::string::npos) << error_of(j);
   j = minimal();
   j["data"]["max_train_samples"] = -5;
-  EXPECT_NE(error_of(j).find("'max_train_samples': must be >= 0"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: data.max_train_samples: -5 must be >= 0"), std::string::npos) << error_of(j);
   j = minimal();
   j["raster"] = {{"fade", "sepia"}};
-  EXPECT_NE(error_of(j).find("'fade'"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: raster.fade: 'sepia' is not one of value, saturation"), std::string::npos) << error_of(j);
   j = minimal();
   j["raster"] = {{"resolution_m", 0.2}};  // 250 x 250 against the model's 500 x 500
-  EXPECT_NE(error_of(j).find("model.input_rows"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: model.input_rows/input_cols = 500 x 500: must equal the raster's size 250 x 250"), std::string::npos) << error_of(j);
   j = minimal();
   j["optimizer"] = json::object();
   j["optimiser"] = json::object();
   EXPECT_NE(error_of(j).find("keep one"), std::string::npos);
   j = minimal();
   j.erase("model");
-  EXPECT_NE(error_of(j).find("missing field 'model'"), std::string::npos);
+  EXPECT_NE(error_of(j).find("cfg.json: model: is required"), std::string::npos);
   j = minimal();
   j["schedule"] = {{"lr_drop_epochs", {25}}};
-  EXPECT_NE(error_of(j).find("schedule.lr_drop_epochs[0]"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: schedule.lr_drop_epochs[0] = 25: must be in [1, epochs - 1]"), std::string::npos) << error_of(j);
   EXPECT_NE(error_of(json::array()).find("cfg.json: the top level must be a JSON object, got []"), std::string::npos);
   // Integers no int holds are refused, not wrapped by get<int> (4294967297 became 1).
   j = minimal();
   j["epochs"] = 4294967297ull;
-  EXPECT_NE(error_of(j).find("field 'epochs': 4294967297 is out of range (at most 2147483647)"), std::string::npos)
+  EXPECT_NE(error_of(j).find("cfg.json: epochs: 4294967297 is out of range (at most 2147483647)"), std::string::npos)
       << error_of(j);
   j = minimal();
   j["model"]["num_modes"] = 18446744073709551615ull;  // get<int64_t> gave -1
-  EXPECT_NE(error_of(j).find("model.num_modes: expected an integer in -1e6 .. 1e6"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("cfg.json: model.num_modes: 18446744073709551615 is out of range (at most 2147483647)"), std::string::npos) << error_of(j);
   j = minimal();
   j["schedule"] = {{"lr_drop_epochs", {4294967298ull}}};
-  EXPECT_NE(error_of(j).find("element 0 (4294967298) is not an integer in -1e6 .. 1e6"), std::string::npos)
+  EXPECT_NE(error_of(j).find("cfg.json: schedule.lr_drop_epochs[0]: 4294967298 is not an integer in [-1000000, 1000000]"), std::string::npos)
       << error_of(j);
   j = minimal();
   j["optimizer"] = "adam";
-  EXPECT_NE(error_of(j).find("cfg.json: optimizer: field 'optimizer' must be a JSON object, got \"adam\""),
+  EXPECT_NE(error_of(j).find("cfg.json: optimizer: expected a JSON object, got \"adam\""),
             std::string::npos)
       << error_of(j);
 }
 
+TEST(LearningRate, DropsAfterTheConfiguredEpochs) {
+  TrainConfig c;
+  c.lr = 0.1;
+  c.epochs = 6;
+  c.lr_drop_epochs = {2, 4};
+  c.lr_drop_factor = 0.5;
+  EXPECT_DOUBLE_EQ(learning_rate(c, 0), 0.1);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 1), 0.1);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 2), 0.05);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 3), 0.05);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 4), 0.025);
+  EXPECT_DOUBLE_EQ(learning_rate(c, 5), 0.025);
+  EXPECT_EQ(c.validate_optimisation(), "");
+  c.lr_drop_epochs = {4, 2};
+  EXPECT_NE(c.validate_optimisation().find("schedule.lr_drop_epochs[1]"), std::string::npos);
+  c.lr_drop_epochs = {6};
+  EXPECT_NE(c.validate_optimisation().find("schedule.lr_drop_epochs[0]"), std::string::npos);
+}
+
 }  // namespace
-}  // namespace covernet::train
+}  // namespace covernet::config

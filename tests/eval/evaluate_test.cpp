@@ -122,7 +122,9 @@ TEST(Evaluate, BadInputsGiveClearErrors) {
   EXPECT_NE(msg.find("not finite"), std::string::npos) << msg;
   EvaluationOptions bad;
   bad.k_to_report = {1, 0};
-  EXPECT_THROW(bad.validate(), InputError);
+  EXPECT_NE(bad.validate().find("k_to_report holds 0"), std::string::npos) << bad.validate();
+  EXPECT_THROW(evaluate({straight("a", 0.0)}, truth, bad, nullptr, "p.json"), InputError);
+  EXPECT_EQ(EvaluationOptions{}.validate(), "");
 }
 
 TEST(MissRateName, AsThePythonDevkitFormatsIt) {

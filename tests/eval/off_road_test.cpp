@@ -97,9 +97,9 @@ TEST(OffRoadRate, TestsTheSplineNotThePoints) {
 }
 
 TEST(OffRoadOptions, Validate) {
-  EXPECT_THROW((OffRoadOptions{1, 0.1}).validate(), InputError);
-  EXPECT_THROW((OffRoadOptions{200, -1.0}).validate(), InputError);
-  EXPECT_NO_THROW(OffRoadOptions{}.validate());
+  EXPECT_NE((OffRoadOptions{1, 0.1}).validate().find("number_of_points = 1: must be at least 2"), std::string::npos);
+  EXPECT_NE((OffRoadOptions{200, -1.0}).validate().find("smoothing_m2 = "), std::string::npos);
+  EXPECT_EQ(OffRoadOptions{}.validate(), "");
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "covernet/core/error.hpp"
 #include "covernet/experiment/config.hpp"
+#include "../config/field_path_check.hpp"
 #include "../io/mutation_fuzz.hpp"
 #include "../support/test_paths.hpp"
 #include "tiny_config.hpp"
@@ -35,13 +36,12 @@ TEST(ExperimentConfigFuzz, MutatedConfigsParseOrNameTheFieldAtFault) {
                    "examples": 3, "example_models": ["cv", "mtp_16"]}})");
   const fs::path dir = covernet::testing::temp_dir("experiment_config_fuzz");
   const fs::path file = dir / "config.json";
-  // Where: the field path of each section, the top level, or a byte of the text.
-  const std::vector<std::string> locators = {"data", "sets", "training", "models", "evaluation", "name",
-                                             "top level", "byte ", "line ", "unknown field"};
+  // Where: the full path of the field at fault (field_path_check.hpp), or a byte of the text.
   fuzz::run({covernet::testing::tiny_experiment_config(true).dump(2), nuscenes.dump(2)}, fuzz::scaled(4000), 61,
-            {"experiment_config", file.string(), locators}, [&](const std::string& input) {
+            {"experiment_config", file.string(), {file.string() + ": "}}, [&](const std::string& input) {
               std::ofstream(file, std::ios::binary | std::ios::trunc) << input;
-              const ExperimentConfig c = load_experiment_config(file);
+              const ExperimentConfig c = covernet::testing::parse_naming_the_field(
+                  file.string(), input, [&] { return load_experiment_config(file); });
               // A parsed config names its models uniquely and only sets it configures.
               if (c.models.empty()) throw std::logic_error("parsed with no models");
             });

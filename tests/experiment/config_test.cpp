@@ -5,6 +5,7 @@
 #include <string>
 
 #include "covernet/core/error.hpp"
+#include "covernet/io/atomic_file.hpp"
 
 namespace covernet::experiment {
 namespace {
@@ -29,7 +30,7 @@ std::string error_of(const json& j) {
 TEST(ExperimentConfig, MinimalHasTheDocumentedDefaults) {
   const ExperimentConfig c = parse_experiment_config(minimal(), "cfg.json");
   EXPECT_EQ(c.name, "t");
-  EXPECT_EQ(c.data.source, "synth");
+  EXPECT_EQ(c.data.source, DataSource::kSynth);
   EXPECT_EQ(c.data.scenes, 2);
   EXPECT_EQ(c.data.seed, 3u);
   EXPECT_EQ(c.data.version, "v1.0-synth");
@@ -103,7 +104,7 @@ TEST(ExperimentConfig, ErrorsNameTheFileAndTheField) {
       // Values are quoted cut short, and control bytes shown.
       {R"({"name": ["a very long list", 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21,
                     22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40]})",
-       R"(name: must be a string, got ["a very long list",1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,...)"},
+       R"(name: expected a string, got ["a very long list",1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,...)"},
       {R"({"\u0001": 1})", "cfg.json: \\x01: unknown field"},
   };
   for (const Case& c : cases) {
@@ -148,17 +149,25 @@ TEST(ExperimentConfig, ShippedConfigsParse) {
     EXPECT_FALSE(c.models.empty()) << path;
     bool has_covernet = false, has_baseline = false;
     for (const auto& m : c.models) {
-      has_covernet = has_covernet || m.kind == "covernet";
-      has_baseline = has_baseline || m.kind == "constant_velocity_heading";
+      has_covernet = has_covernet || m.kind == PredictorKind::kCoverNet;
+      has_baseline = has_baseline || m.kind == PredictorKind::kConstantVelocityHeading;
     }
     EXPECT_TRUE(has_covernet) << path;
     EXPECT_TRUE(has_baseline) << path;
   }
   const ExperimentConfig paper = load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-paper.json");
-  EXPECT_EQ(paper.data.source, "nuscenes");
-  EXPECT_EQ(paper.training.at("model").at("backbone"), "resnet50");
-  EXPECT_DOUBLE_EQ(paper.training.at("optimizer").at("lr").get<double>(), 1e-4);
-  EXPECT_EQ(paper.training.at("batch_size"), 64);
+  EXPECT_EQ(paper.data.source, DataSource::kNuScenes);
+  EXPECT_EQ(paper.training.model.backbone, config::Backbone::kResNet50);
+  EXPECT_DOUBLE_EQ(paper.training.lr, 1e-4);
+  EXPECT_EQ(paper.training.batch_size, 64);
+  // Every learned model's training config is typed and complete when the config loads.
+  const ModelEntry* mtp = paper.find_model("mtp_16");
+  ASSERT_NE(mtp, nullptr);
+  EXPECT_EQ(mtp->training.model.kind, config::ModelKind::kMtp);
+  EXPECT_EQ(mtp->training.model.num_modes, 16);
+  EXPECT_EQ(mtp->training.model.backbone, config::Backbone::kResNet50);
+  EXPECT_EQ(mtp->training.model.input_rows, mtp->training.raster.rows());
+  EXPECT_EQ(mtp->training.validate(), "");
   // The paper's Table 1 rows: MTP 1, 3, 16, 64; MultiPath 16, 64 fixed and dynamic;
   // CoverNet fixed at 8, 5, 4, 3, 2 m, dynamic at 3 m, hybrid.
   for (const char* m : {"mtp_1", "mtp_3", "mtp_16", "mtp_64", "multipath_16", "multipath_64", "multipath_dyn_16",
@@ -166,6 +175,39 @@ TEST(ExperimentConfig, ShippedConfigsParse) {
                         "covernet_fixed_eps3", "covernet_fixed_eps2", "covernet_dynamic_eps3", "covernet_hybrid"}) {
     EXPECT_NE(paper.find_model(m), nullptr) << m;
   }
+}
+
+// A typo in any model's training block fails when the config loads (not when that model's
+// training stage starts, hours into a run), naming the field by its full path.
+TEST(ExperimentConfig, ATrainingBlockIsCheckedWhenTheConfigLoads) {
+  const std::string path = std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-paper.json";
+  json paper = json::parse(io::read_file(path));
+  std::size_t last = paper["models"].size() - 1;
+  ASSERT_TRUE(paper["models"][last].value("kind", "") == "covernet") << "the paper's last row is CoverNet, hybrid";
+  json typo = paper;
+  typo["models"][last]["training"] = {{"optimizer", {{"lrr", 0.1}}}};
+  const std::string at = "models[" + std::to_string(last) + "]";
+  std::string e = error_of(typo);
+  EXPECT_NE(e.find("cfg.json: " + at + ".training.optimizer.lrr: unknown field"), std::string::npos) << e;
+  json bad = paper;
+  bad["models"][last]["training"] = {{"optimizer", {{"lr", -1.0}}}};
+  e = error_of(bad);
+  EXPECT_NE(e.find("cfg.json: " + at + ": '"), std::string::npos) << e;
+  EXPECT_NE(e.find("optimizer.lr = -1.000000: must be > 0"), std::string::npos) << e;
+  json defaults = paper;
+  defaults["training"]["schedule"]["lr_drop_epoch"] = {5};
+  e = error_of(defaults);
+  EXPECT_NE(e.find("cfg.json: training.schedule.lr_drop_epoch: unknown field"), std::string::npos) << e;
+  json model = paper;
+  model["models"][last]["model"] = {{"matching", "l1"}};
+  e = error_of(model);
+  EXPECT_NE(e.find("cfg.json: " + at + ".model.matching: 'l1' is not one of mean, max, rms"), std::string::npos) << e;
+}
+
+TEST(ExperimentConfig, NullIsRefusedAsInTheTrainingConfig) {
+  json j = minimal();
+  j["evaluation"] = {{"max_samples", nullptr}};
+  EXPECT_NE(error_of(j).find("cfg.json: evaluation.max_samples: is null"), std::string::npos) << error_of(j);
 }
 
 TEST(ExperimentConfig, ReadsFilesAndReportsBadJson) {

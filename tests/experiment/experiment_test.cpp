@@ -171,9 +171,9 @@ TEST_F(ExperimentRun, AChangedEvaluationRerunsOnlyEvaluationAndReport) {
 
 TEST(Experiment, AnInterruptedRunResumesWhereItStopped) {
   const fs::path d = testing::temp_dir("experiment_interrupt");
-  ExperimentOptions o = options_for(d);
-  o.fail_in_stage = "eval/oracle";  // dies after writing part of its work
-  EXPECT_THROW(run_experiment(tiny(), o), std::runtime_error);
+  ExperimentTestHooks hooks;
+  hooks.fail_in_stage = "eval/oracle";  // dies after writing part of its work
+  EXPECT_THROW(run_experiment(tiny(), options_for(d), hooks), std::runtime_error);
   EXPECT_TRUE(fs::exists(d / "stages" / "eval.oracle.started.json"));
   EXPECT_FALSE(fs::exists(d / "stages" / "eval.oracle.done.json"));
   EXPECT_TRUE(fs::exists(d / "stages" / "eval.cv.done.json"));

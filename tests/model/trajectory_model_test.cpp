@@ -28,8 +28,8 @@ trajset::TrajectorySet parallel_lines(std::size_t k_count = 5) {
 
 ModelConfig tiny_config(const std::string& kind) {
   ModelConfig c;
-  c.kind = kind;
-  c.backbone = "tiny";
+  c.kind = *config::parse<ModelKind>(kind);
+  c.backbone = config::Backbone::kTiny;
   c.input_rows = c.input_cols = 32;
   c.horizon_points = kT;
   if (kind == "mtp") c.num_modes = 3;
@@ -50,43 +50,6 @@ void set_fc2(TrajectoryModelImpl& model, const torch::Tensor& bias) {
   trunk.fc2()->weight.zero_();
   ASSERT_EQ(trunk.fc2()->bias.sizes(), bias.sizes());
   trunk.fc2()->bias.copy_(bias);
-}
-
-// ---------------------------------------------------------------- config
-
-TEST(ModelConfig, JsonRoundTripAndStrictParsing) {
-  ModelConfig c = tiny_config("multipath");
-  c.matching = "rms";
-  c.num_modes = 16;
-  c.regression_weight = 0.5;
-  c.backbone_weights = "w.pt";
-  const ModelConfig back = parse_model_config(to_json(c), "model");
-  EXPECT_EQ(to_json(back), to_json(c));
-  EXPECT_EQ(back.num_modes, 16);
-  EXPECT_EQ(back.trajectory_set, "in-memory.npy");
-
-  auto error = [](const nlohmann::json& j) -> std::string {
-    try {
-      parse_model_config(j, "model");
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    return "no error";
-  };
-  EXPECT_NE(error({{"kind", "mtp"}, {"num_modes", 3}, {"modes", 3}}).find("model.modes: unknown key"), std::string::npos);
-  EXPECT_NE(error({{"kind", "mtp"}, {"num_modes", "3"}}).find("model.num_modes: expected an integer"), std::string::npos);
-  EXPECT_NE(error({{"kind", "lstm"}}).find("kind: 'lstm'"), std::string::npos);
-  EXPECT_NE(error({{"kind", "mtp"}}).find("num_modes: mtp needs at least 1 mode"), std::string::npos);
-  EXPECT_NE(error({{"kind", "covernet"}}).find("trajectory_set: covernet needs a set"), std::string::npos);
-  EXPECT_NE(error({{"kind", "covernet"}, {"trajectory_set", "s.npy"}, {"matching", "l1"}}).find("matching: 'l1'"),
-            std::string::npos);
-  EXPECT_NE(error({{"kind", "multipath"}, {"trajectory_set", "d.json"}}).find("needs dynamic_anchors: true"),
-            std::string::npos);
-  EXPECT_NE(error({{"kind", "multipath"}, {"trajectory_set", "s.npy"}, {"dynamic_anchors", true}})
-                .find("dynamic_anchors: true needs a dynamic set"),
-            std::string::npos);
-  EXPECT_EQ(error({{"kind", "covernet"}, {"trajectory_set", "d.json"}}), "no error");  // dynamic CoverNet
-  EXPECT_NE(error(nlohmann::json::array()).find("must be a JSON object"), std::string::npos);
 }
 
 // ---------------------------------------------------------------- shapes
@@ -118,7 +81,7 @@ TEST(Models, ResNetBackbonesBuildAndRun) {
   torch::manual_seed(1);
   for (const char* backbone : {"resnet18", "resnet34", "resnet50"}) {
     ModelConfig c = tiny_config("covernet");
-    c.backbone = backbone;
+    c.backbone = *config::parse<config::Backbone>(backbone);
     c.input_rows = c.input_cols = 64;
     auto model = make_model_with_set(c, ModelTrajectorySet::fixed(parallel_lines()));
     model->eval();
@@ -192,7 +155,7 @@ TEST(CoverNet, MatchingMetricIsConfigurable) {
   for (const char* metric : {"mean", "max", "rms"}) {
     ModelConfig c = tiny_config("covernet");
     c.horizon_points = 2;
-    c.matching = metric;
+    c.matching = *trajset::parse_metric(metric);
     auto model = make_model_with_set(c, ModelTrajectorySet::fixed(trajset::TrajectorySet(3, 2, v)));
     set_fc2(*model, bias);
     const auto out = model->forward(torch::rand({1, 3, 32, 32}), known_state(1));

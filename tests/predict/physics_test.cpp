@@ -33,9 +33,12 @@ TEST(PhysicsOptions, DevkitHorizonRules) {
   EXPECT_EQ(PhysicsOptions{}.timesteps(), 12u);
   EXPECT_EQ((PhysicsOptions{3.0, 2}).timesteps(), 6u);
   EXPECT_EQ((PhysicsOptions{0.5, 2}).timesteps(), 1u);
-  EXPECT_THROW((PhysicsOptions{6.25, 2}).validate(), InputError);
-  EXPECT_THROW((PhysicsOptions{0.0, 2}).validate(), InputError);
-  EXPECT_THROW((PhysicsOptions{6.0, 0}).validate(), InputError);
+  EXPECT_NE((PhysicsOptions{6.25, 2}).validate().find("seconds_ahead = 6.25: must be a positive multiple of 0.5 s"),
+            std::string::npos);
+  EXPECT_NE((PhysicsOptions{0.0, 2}).validate().find("seconds_ahead = 0"), std::string::npos);
+  EXPECT_EQ((PhysicsOptions{6.0, 0}).validate(), "frequency_hz = 0: must be positive");
+  EXPECT_EQ((PhysicsOptions{6.0, 2}).validate(), "");
+  EXPECT_THROW(ConstantVelocityHeading(PhysicsOptions{6.0, 0}), InputError);
   EXPECT_THROW(ConstantVelocityHeading(PhysicsOptions{5.3, 2}), InputError);
 }
 

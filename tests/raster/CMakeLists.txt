@@ -1,5 +1,5 @@
 covernet_test(raster
-  SOURCES rasterizer_test.cpp colors_test.cpp exact_warp_test.cpp parity_test.cpp
+  SOURCES raster_options_test.cpp rasterizer_test.cpp colors_test.cpp exact_warp_test.cpp parity_test.cpp
   DEPS covernet::raster covernet::data nlohmann_json::nlohmann_json)
 
 # `covernet raster` end to end: a binary of its own, so that the library tests above

@@ -31,7 +31,7 @@ class RasterCli : public ::testing::Test {
   std::string common() const { return "raster --dataroot " + (dir_ / "root").string() + " --version v1.0-tiny"; }
   covernet::raster::Image library(const std::string& token, covernet::raster::FadeMode fade, bool parity) const {
     const auto tables = ns::Tables::load(dir_ / "root", "v1.0-tiny");
-    covernet::raster::RasterParams p;
+    covernet::raster::RasterOptions p;
     p.fade = fade;
     p.devkit_parity = parity;
     return covernet::raster::Rasterizer(tables, p).render(token);

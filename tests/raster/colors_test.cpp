@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <numbers>
 
 namespace {
@@ -43,6 +44,17 @@ TEST(RasterColors, FadeValueIsTheDevkitsAndSaturationThePapers) {
   EXPECT_EQ(orange_old[0], 255);
   EXPECT_NEAR(orange_old[2], 255 * (1 - 0.32), 1e-9);
   EXPECT_EQ(fade_color({255, 153, 51}, 3, 3, FadeMode::kSaturation), (Rgb{255, 153, 51}));
+}
+
+TEST(RasterColors, LayerColoursAreTheDevkits) {
+  // static_layers.py: [(255, 255, 255), (119, 136, 153), (0, 0, 255)]; agents.py: the
+  // target (255, 0, 0).
+  EXPECT_EQ(kDrivableAreaColor, (Rgb{255, 255, 255}));
+  EXPECT_EQ(kPedCrossingColor, (Rgb{119, 136, 153}));
+  EXPECT_EQ(kWalkwayColor, (Rgb{0, 0, 255}));
+  EXPECT_EQ(kTargetAgentColor, (Rgb{255, 0, 0}));
+  EXPECT_EQ(truncate_to_u8(kPedCrossingColor), (std::array<unsigned char, 3>{119, 136, 153}));
+  EXPECT_EQ(truncate_to_u8({127.5, -3.0, 300.0}), (std::array<unsigned char, 3>{127, 0, 255}));
 }
 
 TEST(RasterColors, AgentCategories) {

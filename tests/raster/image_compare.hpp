@@ -12,6 +12,8 @@ namespace covernet::testing {
 struct ImageComparison {
   double identical_fraction = 0.0;  // pixels with all three channels equal
   double mean_abs_diff = 0.0;       // mean |a - b| over every channel of every pixel
+  std::size_t differing_pixels = 0;  // pixels with some channel unequal
+  int first_row = -1, first_col = -1;  // the first of them in row-major order (-1: none)
 };
 
 inline ImageComparison compare_images(const raster::Image& a, const raster::Image& b) {
@@ -29,6 +31,10 @@ inline ImageComparison compare_images(const raster::Image& a, const raster::Imag
       eq = eq && d == 0;
     }
     same += eq;
+    if (!eq && c.differing_pixels++ == 0) {
+      c.first_row = static_cast<int>(i / 3 / a.cols);
+      c.first_col = static_cast<int>(i / 3 % a.cols);
+    }
   }
   c.identical_fraction = double(same) / double(a.rgb.size() / 3);
   c.mean_abs_diff = sum / double(a.rgb.size());

@@ -1,7 +1,8 @@
 // Pixel parity with the devkit: the 43 scene-0103 reference rasters
 // (../shared/data/reference/rasters/<token>.png, the devkit's InputRepresentation with
 // StaticLayerRasterizer, AgentBoxesWithFadedHistory(1 s) and Rasterizer at its defaults)
-// against our devkit_parity path in value mode. Skips when ../shared is absent.
+// against our devkit_parity path in value mode: every pixel identical (docs/raster.md).
+// Skips when ../shared is absent.
 
 #include <gtest/gtest.h>
 
@@ -25,7 +26,7 @@ namespace fs = std::filesystem;
 namespace ns = covernet::data::nuscenes;
 using covernet::raster::FadeMode;
 using covernet::raster::Rasterizer;
-using covernet::raster::RasterParams;
+using covernet::raster::RasterOptions;
 using covernet::testing::compare_images;
 using covernet::testing::shared_data;
 
@@ -42,7 +43,7 @@ TEST(RasterParity, DevkitReferencePngsScene0103) {
   COVERNET_REQUIRE_SHARED("reference/rasters");
   COVERNET_REQUIRE_SHARED("nuscenes-mini-real/v1.0-mini");
   const auto tables = ns::Tables::load(shared_data() / "nuscenes-mini-real", "v1.0-mini");
-  RasterParams params;
+  RasterOptions params;
   params.fade = FadeMode::kValue;
   params.history_s = 1.0;
   params.devkit_parity = true;
@@ -62,8 +63,7 @@ TEST(RasterParity, DevkitReferencePngsScene0103) {
     if (std::getenv("COVERNET_RASTER_PARITY_VERBOSE")) {
       std::printf("%s identical %.4f%% mad %.4f\n", png.stem().c_str(), 100 * c.identical_fraction, c.mean_abs_diff);
     }
-    EXPECT_GE(c.identical_fraction, 0.995) << png.stem();
-    EXPECT_LE(c.mean_abs_diff, 0.5) << png.stem();
+    EXPECT_EQ(c.differing_pixels, 0u) << png.stem() << ": first at row " << c.first_row << ", col " << c.first_col;
   }
   auto stats = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -78,7 +78,7 @@ TEST(RasterParity, DevkitReferencePngsScene0103) {
 // References for configurations the shipped PNGs do not cover, made by running the
 // devkit (tests/raster/fixtures/devkit_rasters.py --out tests/raster/fixtures/devkit_<name>,
 // see docs/raster.md). They derive from real map data and are not committed: skipped when
-// absent.
+// absent. Every pixel must be identical here too.
 TEST(RasterParity, GeneratedDevkitFixtures) {
   COVERNET_REQUIRE_SHARED("nuscenes-mini-real/v1.0-mini");
   const fs::path fixtures = fs::path(COVERNET_SOURCE_DIR) / "tests/raster/fixtures";
@@ -93,7 +93,7 @@ TEST(RasterParity, GeneratedDevkitFixtures) {
   const auto tables = ns::Tables::load(shared_data() / "nuscenes-mini-real", "v1.0-mini");
   for (const auto& dir : dirs) {
     const auto index = nlohmann::json::parse(covernet::io::read_file(dir / "index.json"));
-    RasterParams params;
+    RasterOptions params;
     params.fade = FadeMode::kValue;
     params.history_s = index.at("history_s").get<double>();
     params.devkit_parity = true;
@@ -102,10 +102,10 @@ TEST(RasterParity, GeneratedDevkitFixtures) {
     for (const auto& token : index.at("tokens")) {
       const auto c = compare_images(rasterizer.render(token.get<std::string>()),
                                     covernet::raster::read_png(dir / (token.get<std::string>() + ".png")));
-      EXPECT_GE(c.identical_fraction, 0.995) << dir.filename() << " " << token;
-      EXPECT_LE(c.mean_abs_diff, 0.5) << dir.filename() << " " << token;
+      EXPECT_EQ(c.differing_pixels, 0u) << dir.filename() << " " << token << ": first at row " << c.first_row
+                                        << ", col " << c.first_col;
       ++n;
-      exact += c.identical_fraction == 1.0;
+      exact += c.differing_pixels == 0;
     }
     std::printf("%s (history %.1f s): %zu tokens, %zu pixel-identical\n", dir.filename().c_str(), params.history_s, n,
                 exact);
@@ -120,7 +120,7 @@ TEST(RasterParity, FastPathCloseToDevkit) {
   COVERNET_REQUIRE_SHARED("reference/rasters");
   COVERNET_REQUIRE_SHARED("nuscenes-mini-real/v1.0-mini");
   const auto tables = ns::Tables::load(shared_data() / "nuscenes-mini-real", "v1.0-mini");
-  RasterParams params;
+  RasterOptions params;
   params.fade = FadeMode::kValue;
   const Rasterizer rasterizer(tables, params);
   std::vector<double> identical, mad;

@@ -22,7 +22,7 @@ using covernet::InputError;
 using covernet::raster::FadeMode;
 using covernet::raster::Image;
 using covernet::raster::Rasterizer;
-using covernet::raster::RasterParams;
+using covernet::raster::RasterOptions;
 using covernet::testing::RasterWorld;
 using Rgb8 = std::array<int, 3>;
 
@@ -50,8 +50,8 @@ class RasterTest : public ::testing::TestWithParam<bool> {  // parameter: devkit
     fs::remove_all(*root_);
     delete root_;
   }
-  RasterParams params(FadeMode fade = FadeMode::kValue) const {
-    RasterParams p;
+  RasterOptions params(FadeMode fade = FadeMode::kValue) const {
+    RasterOptions p;
     p.fade = fade;
     p.devkit_parity = GetParam();
     return p;
@@ -117,8 +117,8 @@ TEST_P(RasterTest, HistoryFadesWithAge) {
   // and (0, 0) 1 s ago. In its frame (forward (cos .3, sin .3), right (sin .3, -cos .3)):
   // (5, 0) is 6.03 m behind, 0.82 m left -> row 460.3, col 241.8; (0, 0) is 10.80 m
   // behind, 2.30 m left -> row 508.0, col 227.0 (so 20 m behind are kept in view).
-  RasterParams p = params(FadeMode::kValue);
-  p.meters_behind = 20.0;
+  RasterOptions p = params(FadeMode::kValue);
+  p.behind_m = 20.0;
   ASSERT_EQ(p.rows(), 600);
   const Image value = Rasterizer(*tables_, p).render(RasterWorld::agent(2));
   ASSERT_EQ(value.rows, 600);
@@ -183,7 +183,7 @@ TEST(RasterErrors, MissingMapAndUnknownCategory) {
   world.write_all(root);
   const auto tables = ns::Tables::load(root, "v1.0-tiny");
   for (bool parity : {false, true}) {
-    RasterParams p;
+    RasterOptions p;
     p.devkit_parity = parity;
     const Rasterizer r(tables, p);
     try {
@@ -194,7 +194,7 @@ TEST(RasterErrors, MissingMapAndUnknownCategory) {
     }
   }
   fs::remove(root / "maps/expansion/boston-seaport.json");
-  const Rasterizer r(tables, RasterParams{});
+  const Rasterizer r(tables, RasterOptions{});
   try {
     r.render(RasterWorld::agent(1));
     ADD_FAILURE() << "expected an InputError";
@@ -202,34 +202,6 @@ TEST(RasterErrors, MissingMapAndUnknownCategory) {
     EXPECT_NE(std::string(e.what()).find("boston-seaport.json"), std::string::npos) << e.what();
   }
   fs::remove_all(root);
-}
-
-TEST(RasterParams, SizesAndValidation) {
-  RasterParams p;
-  EXPECT_EQ(p.rows(), 500);
-  EXPECT_EQ(p.cols(), 500);
-  EXPECT_EQ(p.validate(), "");
-  p.devkit_parity = true;
-  EXPECT_EQ(p.validate(), "");
-  p.resolution_m = 0.2;
-  EXPECT_EQ(p.rows(), 250);
-  EXPECT_EQ(p.validate(), "");
-  p = RasterParams{};
-  p.resolution_m = 0.0;
-  EXPECT_NE(p.validate().find("resolution_m"), std::string::npos);
-  p = RasterParams{};
-  p.meters_left = -1.0;
-  EXPECT_NE(p.validate().find("meters_"), std::string::npos);
-  p = RasterParams{};
-  p.history_s = std::nan("");
-  EXPECT_NE(p.validate().find("history_s"), std::string::npos);
-  p = RasterParams{};
-  p.resolution_m = 1e-4;
-  EXPECT_NE(p.validate().find("8192"), std::string::npos);
-  EXPECT_EQ(covernet::raster::parse_fade_mode("value"), FadeMode::kValue);
-  EXPECT_EQ(covernet::raster::parse_fade_mode("saturation"), FadeMode::kSaturation);
-  EXPECT_EQ(covernet::raster::parse_fade_mode("hue"), std::nullopt);
-  EXPECT_EQ(covernet::raster::fade_mode_name(FadeMode::kSaturation), "saturation");
 }
 
 }  // namespace

@@ -1,3 +1,4 @@
+#include "covernet/core/error.hpp"
 #include "covernet/synth/road_map.hpp"
 
 #include <gtest/gtest.h>
@@ -33,7 +34,7 @@ TEST(MapOptions, ValidateNamesTheField) {
   o = {};
   o.min_block_m = 50;
   EXPECT_NE(o.validate().find("min_block_m"), std::string::npos);
-  EXPECT_THROW(build_road_map(o, 1, "m"), std::invalid_argument);
+  EXPECT_THROW(build_road_map(o, 1, "m"), InputError);
 }
 
 TEST(RoadMap, EveryPolygonIsValid) {

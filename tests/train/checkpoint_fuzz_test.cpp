@@ -34,10 +34,10 @@ fs::path tiny_run(const std::string& name) {
   in.rows = testing::kTinyRows;
   in.cols = testing::kTinyCols;
   in.make_model = testing::make_tiny_model;
-  TrainHooks h;
-  h.show_progress = false;
-  h.distributed = DistributedEnv{};
-  train_on(c, in, dir, false, h);
+  RunOptions options;
+  options.show_progress = false;
+  set_compute_threads(c.threads);
+  train_on(c, in, dir, options);
   return dir;
 }
 

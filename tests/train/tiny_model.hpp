@@ -119,16 +119,16 @@ inline void synthetic_render(const data::AgentSample& s, std::span<std::uint8_t>
 // side), one loader thread, one torch thread (bitwise reproducible).
 inline train::TrainConfig tiny_config() {
   train::TrainConfig c;
-  c.model.kind = "mtp";
+  c.model.kind = config::ModelKind::kMtp;
   c.model.num_modes = kTinyModes;
   c.model.input_rows = kTinyRows;
   c.model.input_cols = kTinyCols;
-  c.raster.resolution_m = 1.0;
-  c.raster.meters_ahead = 24;
-  c.raster.meters_behind = 8;
-  c.raster.meters_left = 16;
-  c.raster.meters_right = 16;
-  c.optimizer = "sgd";
+  c.raster.resolution_m_per_px = 1.0;
+  c.raster.ahead_m = 24;
+  c.raster.behind_m = 8;
+  c.raster.left_m = 16;
+  c.raster.right_m = 16;
+  c.optimizer = config::Optimizer::kSgd;
   c.lr = 0.01;
   c.batch_size = 4;
   c.epochs = 3;

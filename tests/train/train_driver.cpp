@@ -8,6 +8,7 @@
 // every rank, for comparing runs. Exit 0 done, 1 input error (e.g. RUN_DIR in use).
 
 #include <chrono>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -49,7 +50,12 @@ int main(int argc, char** argv) {
     config.epochs = epochs;
     config.batch_size = batch;
     config.checkpoint_every_steps = every;
-    config.optimizer = optimizer;
+    const auto parsed_optimizer = covernet::config::parse<covernet::config::Optimizer>(optimizer);
+    if (!parsed_optimizer) {
+      std::cerr << "train_driver: --optimizer " << optimizer << ": not one of " << covernet::config::choices<covernet::config::Optimizer>() << "\n";
+      return 2;
+    }
+    config.optimizer = *parsed_optimizer;
     train::TrainInputs inputs;
     inputs.train_samples = testing::synthetic_samples(samples, 11);
     inputs.val_samples = testing::synthetic_samples(8, 12, 1000);
@@ -60,14 +66,18 @@ int main(int argc, char** argv) {
     inputs.rows = testing::kTinyRows;
     inputs.cols = testing::kTinyCols;
     inputs.make_model = testing::make_tiny_model;
-    train::TrainHooks hooks;
-    hooks.show_progress = false;
+    train::RunOptions options;
+    options.resume = resume;
+    options.show_progress = false;
+    options.distributed = covernet::config::parse_distributed_env([](const char* name) { return std::getenv(name); });
+    train::set_compute_threads(config.threads);
+    train::TrainTestHooks hooks;
     if (!dump.empty()) {
       hooks.on_return = [&dump](const model::TrajectoryModelImpl& m) {
         torch::save(train::model_state_tensors(m), dump);
       };
     }
-    const train::TrainResult r = train::train_on(config, inputs, out, resume, hooks);
+    const train::TrainResult r = train::train_on(config, inputs, out, options, hooks);
     std::cout << "{\"epochs_done\": " << r.epochs_done << ", \"steps_done\": " << r.steps_done << "}\n";
     return 0;
   } catch (const InputError& e) {

@@ -28,11 +28,20 @@ TrainInputs tiny_inputs(int train_samples = 24, int val_samples = 8) {
   return in;
 }
 
-TrainHooks quiet(std::int64_t stop_after = 0, std::vector<torch::Tensor>* weights = nullptr) {
-  TrainHooks h;
-  h.show_progress = false;
+// One quiet process (whatever the environment says), resumed or not. Like every entry
+// point, the test sets the thread count (tiny_config's one thread: bitwise reproducible).
+RunOptions run(bool resume) {
+  set_compute_threads(testing::tiny_config().threads);
+  RunOptions o;
+  o.resume = resume;
+  o.show_progress = false;
+  o.distributed = DistributedEnv{};
+  return o;
+}
+
+TrainTestHooks quiet(std::int64_t stop_after = 0, std::vector<torch::Tensor>* weights = nullptr) {
+  TrainTestHooks h;
   h.stop_after_steps = stop_after;
-  h.distributed = DistributedEnv{};  // one process, whatever the environment says
   if (weights != nullptr) {
     h.on_return = [weights](const model::TrajectoryModelImpl& m) {
       weights->clear();
@@ -68,30 +77,11 @@ std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
-TEST(LearningRate, DropsAfterTheConfiguredEpochs) {
-  TrainConfig c;
-  c.lr = 0.1;
-  c.epochs = 6;
-  c.lr_drop_epochs = {2, 4};
-  c.lr_drop_factor = 0.5;
-  EXPECT_DOUBLE_EQ(learning_rate(c, 0), 0.1);
-  EXPECT_DOUBLE_EQ(learning_rate(c, 1), 0.1);
-  EXPECT_DOUBLE_EQ(learning_rate(c, 2), 0.05);
-  EXPECT_DOUBLE_EQ(learning_rate(c, 3), 0.05);
-  EXPECT_DOUBLE_EQ(learning_rate(c, 4), 0.025);
-  EXPECT_DOUBLE_EQ(learning_rate(c, 5), 0.025);
-  EXPECT_EQ(validate_train_config(c), "");
-  c.lr_drop_epochs = {4, 2};
-  EXPECT_NE(validate_train_config(c).find("schedule.lr_drop_epochs[1]"), std::string::npos);
-  c.lr_drop_epochs = {6};
-  EXPECT_NE(validate_train_config(c).find("schedule.lr_drop_epochs[0]"), std::string::npos);
-}
-
 TEST(Trainer, WritesLogBestAndLastWithValidationMetrics) {
   const auto dir = covernet::testing::temp_dir("train_log");
   TrainConfig c = testing::tiny_config();
   c.lr_drop_epochs = {2};
-  const TrainResult r = train_on(c, tiny_inputs(), dir, false, quiet());
+  const TrainResult r = train_on(c, tiny_inputs(), dir, run(false), quiet());
   EXPECT_EQ(r.epochs_done, 3);
   EXPECT_EQ(r.steps_done, 18);  // 24 samples / batch 4 = 6 steps per epoch
   const auto log = read_log(dir);
@@ -132,7 +122,7 @@ TEST(Trainer, TinyModelOverfitsAFewSamples) {
   c.epochs = 60;
   c.lr = 0.05;
   c.checkpoint_every_steps = 0;
-  const TrainResult r = train_on(c, tiny_inputs(8, 0), dir, false, quiet());
+  const TrainResult r = train_on(c, tiny_inputs(8, 0), dir, run(false), quiet());
   EXPECT_EQ(r.epochs_done, 60);
   const auto log = read_log(dir);
   ASSERT_EQ(log.size(), 60u);
@@ -145,21 +135,21 @@ TEST(Trainer, InterruptedAndResumedRunEqualsUninterruptedBitwise) {
   for (const std::string optimizer : {"sgd", "adam"}) {
     SCOPED_TRACE(optimizer);
     TrainConfig c = testing::tiny_config();
-    c.optimizer = optimizer;
+    c.optimizer = *config::parse<config::Optimizer>(optimizer);
     c.lr = optimizer == "adam" ? 1e-3 : 0.01;
     const auto inputs = tiny_inputs();
     std::vector<torch::Tensor> straight, resumed;
     const auto a = covernet::testing::temp_dir("train_straight_" + optimizer);
-    train_on(c, inputs, a, false, quiet(0, &straight));
+    train_on(c, inputs, a, run(false), quiet(0, &straight));
 
     // Killed after step 5 (checkpoint of step 4 kept), resumed, killed after 3 more steps
     // (past the epoch end at step 6), resumed to the end.
     const auto b = covernet::testing::temp_dir("train_resumed_" + optimizer);
-    TrainResult r = train_on(c, inputs, b, false, quiet(5));
+    TrainResult r = train_on(c, inputs, b, run(false), quiet(5));
     EXPECT_EQ(r.steps_done, 5);
-    r = train_on(c, inputs, b, true, quiet(3));
+    r = train_on(c, inputs, b, run(true), quiet(3));
     EXPECT_EQ(r.steps_done, 7);
-    r = train_on(c, inputs, b, true, quiet(0, &resumed));
+    r = train_on(c, inputs, b, run(true), quiet(0, &resumed));
     EXPECT_EQ(r.steps_done, 18);
     expect_bitwise_equal(straight, resumed);
     const auto log_a = read_log(a), log_b = read_log(b);
@@ -179,14 +169,14 @@ TEST(Trainer, ACorruptNewestCheckpointFallsBackToThePrevious) {
   const auto inputs = tiny_inputs();
   std::vector<torch::Tensor> straight, resumed;
   const auto a = covernet::testing::temp_dir("train_corrupt_a");
-  train_on(c, inputs, a, false, quiet(0, &straight));
+  train_on(c, inputs, a, run(false), quiet(0, &straight));
   const auto b = covernet::testing::temp_dir("train_corrupt_b");
-  train_on(c, inputs, b, false, quiet(5));  // checkpoints at steps 2 and 4
+  train_on(c, inputs, b, run(false), quiet(5));  // checkpoints at steps 2 and 4
   std::string bytes = io::read_file(b / "last.pt");
   bytes[bytes.size() / 2] ^= 0x40;
   io::write_text_atomic(b / "last.pt", bytes);
   EXPECT_NE(error_of([&] { read_checkpoint_file(b / "last.pt"); }).find("CRC-32"), std::string::npos);
-  const TrainResult r = train_on(c, inputs, b, true, quiet(0, &resumed));
+  const TrainResult r = train_on(c, inputs, b, run(true), quiet(0, &resumed));
   EXPECT_EQ(r.steps_done, 18);
   expect_bitwise_equal(straight, resumed);
 }
@@ -195,20 +185,20 @@ TEST(Trainer, RefusesToOverwriteARunAndToResumeWithAnotherConfig) {
   const auto dir = covernet::testing::temp_dir("train_refuse");
   TrainConfig c = testing::tiny_config();
   c.epochs = 1;
-  train_on(c, tiny_inputs(), dir, false, quiet());
-  const std::string e = error_of([&] { train_on(c, tiny_inputs(), dir, false, quiet()); });
+  train_on(c, tiny_inputs(), dir, run(false), quiet());
+  const std::string e = error_of([&] { train_on(c, tiny_inputs(), dir, run(false), quiet()); });
   EXPECT_NE(e.find("pass --resume"), std::string::npos) << e;
   TrainConfig other = c;
   other.lr = 0.5;
-  const std::string d = error_of([&] { train_on(other, tiny_inputs(), dir, true, quiet()); });
+  const std::string d = error_of([&] { train_on(other, tiny_inputs(), dir, run(true), quiet()); });
   EXPECT_NE(d.find("'optimizer.lr'"), std::string::npos) << d;
   // A finished run returns at once; more epochs extend it.
   const std::string before = io::read_file(dir / "last.pt");
-  EXPECT_EQ(train_on(c, tiny_inputs(), dir, true, quiet()).epochs_done, 1);
+  EXPECT_EQ(train_on(c, tiny_inputs(), dir, run(true), quiet()).epochs_done, 1);
   EXPECT_EQ(io::read_file(dir / "last.pt"), before);
   TrainConfig longer = c;
   longer.epochs = 2;
-  EXPECT_EQ(train_on(longer, tiny_inputs(), dir, true, quiet()).epochs_done, 2);
+  EXPECT_EQ(train_on(longer, tiny_inputs(), dir, run(true), quiet()).epochs_done, 2);
   EXPECT_EQ(read_log(dir).size(), 2u);
 }
 
@@ -216,12 +206,12 @@ TEST(Trainer, RejectsABatchLargerThanTheSplitAndABadWorldSplit) {
   const auto dir = covernet::testing::temp_dir("train_small");
   TrainConfig c = testing::tiny_config();
   c.batch_size = 30;
-  EXPECT_NE(error_of([&] { train_on(c, tiny_inputs(), dir, false, quiet()); }).find("fewer than one batch"),
+  EXPECT_NE(error_of([&] { train_on(c, tiny_inputs(), dir, run(false), quiet()); }).find("fewer than one batch"),
             std::string::npos);
   c.batch_size = 5;
-  TrainHooks h = quiet();
-  h.distributed = DistributedEnv{0, 2, "127.0.0.1", 29500};
-  EXPECT_NE(error_of([&] { train_on(c, tiny_inputs(), dir, false, h); }).find("multiple of WORLD_SIZE"),
+  RunOptions two_ranks = run(false);
+  two_ranks.distributed = DistributedEnv{0, 2, "127.0.0.1", 29500};
+  EXPECT_NE(error_of([&] { train_on(c, tiny_inputs(), dir, two_ranks, quiet()); }).find("multiple of WORLD_SIZE"),
             std::string::npos);
 }
 

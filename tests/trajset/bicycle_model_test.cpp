@@ -9,6 +9,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "covernet/core/error.hpp"
+
 namespace covernet::trajset {
 namespace {
 
@@ -147,7 +149,7 @@ TEST(BicycleModel, InvalidOptionsAndProfilesAreRefused) {
   EXPECT_NE(options.validate().find("step_s"), std::string::npos);
   float xy[24];
   EXPECT_THROW(integrate_bicycle(options, ControlProfile::constant(0, 0), at_speed(1), xy),
-               std::invalid_argument);
+               InputError);
   ControlProfile p;
   p.segments = {{2.0, 0.0, 0.0}, {1.0, 0.0, 0.0}};
   EXPECT_NE(p.validate().find("until_s"), std::string::npos);

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "covernet/core/error.hpp"
+
 namespace covernet::trajset {
 namespace {
 
@@ -70,10 +72,10 @@ TEST(CandidateSampler, IsMultimodal) {
 TEST(CandidateSampler, ValidatesOptions) {
   CandidateSamplerOptions options;
   options.horizon = 0;
-  EXPECT_THROW(sample_candidates(options), std::invalid_argument);
+  EXPECT_THROW(sample_candidates(options), InputError);
   options.horizon = 12;
   options.dt_s = 0.0;
-  EXPECT_THROW(sample_candidates(options), std::invalid_argument);
+  EXPECT_THROW(sample_candidates(options), InputError);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "covernet/core/error.hpp"
 #include "test_sets.hpp"
 
 namespace covernet::trajset {
@@ -16,6 +17,19 @@ TEST(Coverage, HandComputedNearestAndFractions) {
   // 1 m: {1, 10} -> 2/5; 2 m (inclusive): + 12 -> 3/5; 4 m: all.
   EXPECT_EQ(coverage_at(nearest, {1.0, 2.0, 3.9, 4.0}),
             (std::vector<double>{0.4, 0.6, 0.6, 1.0}));
+}
+
+TEST(Coverage, WithinIsDecidedInFloat32AsTheCoverDecides) {
+  // 2 + 1e-9 m rounds to 2.0f: covered at 2 m, though `d <= 2.0` in double says no (the
+  // experiment's old rule). 2 + 1e-6 m is 4 float32 ulps above 2: not covered.
+  const std::vector<double> d = {2.0 + 1e-9, 2.0 + 1e-6, 1.0};
+  EXPECT_FALSE(d[0] <= 2.0);
+  EXPECT_EQ(coverage_at(d, {2.0}), std::vector<double>{2.0 / 3.0});
+  EXPECT_EQ(coverage_at(d, {0.5, 1.0, 2.000001}), (std::vector<double>{0.0, 1.0 / 3.0, 1.0}));
+  Nearest nearest;
+  nearest.distance_m = d;
+  EXPECT_EQ(coverage_at(nearest, {2.0}), coverage_at(d, {2.0}));
+  EXPECT_EQ(coverage_at(std::vector<double>{}, {2.0}), std::vector<double>{0.0});
 }
 
 TEST(Coverage, MetricsDifferAsDefined) {
@@ -45,10 +59,10 @@ TEST(Coverage, NearestIsTheExhaustiveMinimum) {
 
 TEST(Coverage, RejectsEmptySetsAndHorizonMismatch) {
   EXPECT_THROW(nearest_elements(TrajectorySet(0, 1, {}), testing::points_on_a_line({1}), Metric::kMax, false),
-               std::invalid_argument);
+               InputError);
   EXPECT_THROW(nearest_elements(testing::points_on_a_line({1}), TrajectorySet(1, 2, {0, 0, 0, 0}),
                                 Metric::kMax, false),
-               std::invalid_argument);
+               InputError);
   EXPECT_EQ(coverage_at(Nearest{}, {1.0}), std::vector<double>{0.0});
 }
 

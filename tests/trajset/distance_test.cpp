@@ -6,6 +6,8 @@
 #include <random>
 #include <vector>
 
+#include "covernet/core/error.hpp"
+
 namespace covernet::trajset {
 namespace {
 
@@ -41,7 +43,7 @@ TEST(Distance, BoundedStopsOnlyAboveTheBound) {
 TEST(Distance, RejectsMismatchedHorizons) {
   const std::vector<float> a = {0, 0, 0, 0};
   const std::vector<float> b = {0, 0};
-  EXPECT_THROW(trajectory_distance(a, b, Metric::kMax), std::invalid_argument);
+  EXPECT_THROW(trajectory_distance(a, b, Metric::kMax), InputError);
 }
 
 TEST(Distance, ParsesMetricNames) {
@@ -60,8 +62,8 @@ TEST(SquaredTolerance, IsTheExactFloat32Boundary) {
     EXPECT_LE(std::sqrt(thr), e) << eps;
     EXPECT_GT(std::sqrt(std::nextafter(thr, INFINITY)), e) << eps;
   }
-  EXPECT_THROW(squared_tolerance(0.0), std::invalid_argument);
-  EXPECT_THROW(squared_tolerance(-1.0), std::invalid_argument);
+  EXPECT_THROW(squared_tolerance(0.0), InputError);
+  EXPECT_THROW(squared_tolerance(-1.0), InputError);
 }
 
 TEST(Within, ComparesInFloat32) {

@@ -1,5 +1,6 @@
-// Dynamic sets: materialisation, the profile x candidate relation, the greedy over
-// profiles, and that a pruned set covers exactly what it claims.
+// Dynamic sets: materialisation (one agent and many), and that a pruned set covers
+// exactly what it claims. The steps of the pruning are tested in profile_table_test.cpp
+// and profile_cover_test.cpp.
 
 #include "covernet/trajset/dynamic_set.hpp"
 
@@ -7,44 +8,18 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstring>
+#include <span>
 
 #include "covernet/core/error.hpp"
 #include "covernet/trajset/candidate_sampler.hpp"
 #include "covernet/trajset/control_profiles.hpp"
+#include "covernet/trajset/detail/profile_table.hpp"
 #include "covernet/trajset/distance.hpp"
 #include "dynamic_test_sets.hpp"
 
 namespace covernet::trajset {
 namespace {
-
-TEST(DynamicSet, SpeedKnots) {
-  // n = 4: 0, 0.25, .., 1.75 (knots 0..7), then 2, 2.5, 3, 3.5 (8..11), 4, 5, 6, 7, 8, 10 ..
-  EXPECT_EQ(knot_speed(7, 4), 1.75);
-  EXPECT_EQ(knot_speed(8, 4), 2.0);
-  EXPECT_EQ(knot_speed(11, 4), 3.5);
-  EXPECT_EQ(knot_speed(12, 4), 4.0);
-  EXPECT_EQ(knot_speed(13, 4), 5.0);
-  EXPECT_EQ(knot_speed(17, 4), 10.0);
-  EXPECT_EQ(speed_knot(0.0f, 4).knot, 0u);
-  EXPECT_EQ(speed_knot(0.0f, 4).weight, 0.0f);
-  EXPECT_EQ(speed_knot(1.875f, 4).knot, 7u);
-  EXPECT_EQ(speed_knot(1.875f, 4).weight, 0.5f);
-  EXPECT_EQ(speed_knot(2.0f, 4).knot, 8u);
-  EXPECT_EQ(speed_knot(2.0f, 4).weight, 0.0f);
-  EXPECT_EQ(speed_knot(5.75f, 4).knot, 13u);
-  EXPECT_EQ(speed_knot(5.75f, 4).weight, 0.75f);
-  EXPECT_EQ(speed_knot(9.0f, 4).knot, 16u);
-  EXPECT_EQ(speed_knot(9.0f, 4).weight, 0.5f);
-  // Every speed lies in its knot interval.
-  for (float v = 0.0f; v < 40.0f; v += 0.0137f) {
-    const SpeedKnot k = speed_knot(v, 64);
-    ASSERT_LE(knot_speed(k.knot, 64), v);
-    ASSERT_GT(knot_speed(k.knot + 1, 64), v);
-  }
-  DynamicSetModel model;
-  model.speed_knots_per_octave = 48;
-  EXPECT_NE(model.validate().find("speed_knots_per_octave"), std::string::npos);
-}
 
 TEST(DynamicSet, MaterialisesProfilesThenFixedAtKnotsExactly) {
   DynamicSet set;
@@ -65,8 +40,59 @@ TEST(DynamicSet, MaterialisesProfilesThenFixedAtKnotsExactly) {
   // Between knots: linear in speed; a straight line at constant acceleration is linear
   // in v0, so the interpolation is exact there too.
   EXPECT_NEAR(set.materialise(5.1).trajectory(0)[23], 5.1 * 6 + 18, 1e-4);
-  EXPECT_THROW(set.materialise(-1.0), std::invalid_argument);
-  EXPECT_THROW(set.materialise(NAN), std::invalid_argument);
+  EXPECT_THROW(set.materialise(-1.0), InputError);
+  EXPECT_THROW(set.materialise(NAN), InputError);
+}
+
+// The rule of dynamic_set.hpp written out once more, from the integration itself: each
+// profile at the two knots around float(v), interpolated in float32.
+std::vector<float> by_the_rule(const DynamicSet& set, float v) {
+  const int n = set.model.speed_knots_per_octave;
+  const detail::SpeedKnot k = detail::speed_knot(v, n);
+  std::vector<float> out;
+  for (const ControlProfile& p : set.profiles) {
+    const TrajectorySet a = bicycle_trajectory(set.model.bicycle, p, detail::knot_speed(k.knot, n));
+    const TrajectorySet b = bicycle_trajectory(set.model.bicycle, p, detail::knot_speed(k.knot + 1, n));
+    for (std::size_t i = 0; i < a.values().size(); ++i) {
+      out.push_back(a.values()[i] + k.weight * (b.values()[i] - a.values()[i]));
+    }
+  }
+  out.insert(out.end(), set.fixed.values().begin(), set.fixed.values().end());
+  return out;
+}
+
+bool same_bits(std::span<const float> a, std::span<const float> b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+TEST(DynamicSet, MaterialiseManyIsMaterialiseBitForBit) {
+  // Mirrored profiles (the table copies left turns from right ones), a steering-angle
+  // profile, a two-segment one and a fixed part; speeds at knots, between them, at 0 and
+  // repeated.
+  DynamicSet set;
+  set.profiles = testing::small_grid();
+  ControlProfile steer;
+  steer.input = SteeringInput::kSteerAngle;
+  steer.segments = {{2.0, 0.05, 1.0}, {6.0, -0.1, -2.0}};
+  set.profiles.push_back(steer);
+  std::vector<float> fixed(48);
+  for (std::size_t i = 0; i < fixed.size(); ++i) fixed[i] = 0.25f * static_cast<float>(i);
+  set.fixed = TrajectorySet(2, 12, fixed);
+  set.hybrid = true;
+  const std::vector<float> speeds = {0.0f, 0.37f, 1.0f, 2.0f, 5.1f, 7.3f, 0.37f, 19.95f};
+  const std::vector<float> all = set.materialise_many(speeds);
+  const std::size_t per_set = set.size() * 12 * 2;
+  ASSERT_EQ(all.size(), speeds.size() * per_set);
+  for (std::size_t b = 0; b < speeds.size(); ++b) {
+    const std::span<const float> slice(all.data() + b * per_set, per_set);
+    EXPECT_TRUE(same_bits(slice, set.materialise(speeds[b]).values())) << "speed " << speeds[b];
+    EXPECT_TRUE(same_bits(slice, by_the_rule(set, speeds[b]))) << "speed " << speeds[b];
+  }
+  EXPECT_TRUE(set.materialise_many({}).empty());
+  const std::vector<float> negative = {1.0f, -0.1f};
+  EXPECT_THROW(set.materialise_many(negative), InputError);
+  set.fixed = TrajectorySet(1, 6, std::vector<float>(12, 0.0f));  // not the model's horizon
+  EXPECT_THROW(set.materialise_many(speeds), InputError);
 }
 
 TEST(DynamicSet, InterpolationIsWithinCentimetresOfDirectIntegration) {
@@ -96,83 +122,9 @@ TEST(DynamicSet, InterpolationIsWithinCentimetresOfDirectIntegration) {
   EXPECT_GT(worst, 0.0);  // it is an interpolation, not the integration itself
 }
 
-TEST(DynamicSet, ProfileTableHoldsTheIntegrationsMirrorsIncluded) {
-  // The table copies left turns from right turns (x negated): they must equal the
-  // integration itself, value for value.
-  const auto profiles = make_control_profiles(ControlGridOptions{});
-  DynamicSetModel model;
-  const std::vector<float> speeds = {0.0f, 0.4f, 1.1f, 3.7f, 9.2f, 17.5f};
-  const ProfileTable table(model, profiles, speeds);
-  std::size_t compared = 0;
-  for (float v : speeds) {
-    const std::size_t k = speed_knot(v, model.speed_knots_per_octave).knot;
-    for (std::size_t knot : {k, k + 1}) {
-      ASSERT_TRUE(table.has_knot(knot));
-      for (std::size_t p = 0; p < profiles.size(); ++p) {
-        const TrajectorySet direct =
-            bicycle_trajectory(model.bicycle, profiles[p], knot_speed(knot, model.speed_knots_per_octave));
-        const float* planar = table.knot_trajectory(p, knot);
-        for (std::size_t t = 0; t < 12; ++t) {
-          ASSERT_EQ(planar[t], direct.trajectory(0)[2 * t]) << "profile " << p << " knot " << knot;
-          ASSERT_EQ(planar[12 + t], direct.trajectory(0)[2 * t + 1]) << "profile " << p << " knot " << knot;
-        }
-        ++compared;
-      }
-    }
-  }
-  EXPECT_EQ(compared, 12u * profiles.size());
-}
-
-// A relation by hand: p0 = {0, 1, 2}, p1 = {2, 3, 4}, p2 = {0, 4}, p3 = {}.
-CoverRelation hand_relation() {
-  CoverRelation r;
-  r.n_profiles = 4;
-  r.n_candidates = 6;  // candidate 5 is covered by nobody
-  r.offsets = {0, 3, 6, 8, 8};
-  r.candidates = {0, 1, 2, 2, 3, 4, 0, 4};
-  return r;
-}
-
-TEST(DynamicSet, GreedyPicksMostUncoveredTiesToLowestIndex) {
-  DynamicCoverOptions options;
-  const DynamicCoverResult all = greedy_profile_cover(hand_relation(), options);
-  // p0 and p1 tie at 3: p0 first; then p1 adds {3, 4}; p2 adds nothing; 5 stays uncovered.
-  EXPECT_EQ(all.chosen, (std::vector<std::size_t>{0, 1}));
-  EXPECT_EQ(all.n_covered, 5u);
-  EXPECT_EQ(all.covered, (std::vector<std::uint8_t>{1, 1, 1, 1, 1, 0}));
-  options.min_new_candidates = 3;  // p1 would add 2: stop
-  EXPECT_EQ(greedy_profile_cover(hand_relation(), options).chosen, (std::vector<std::size_t>{0}));
-  options.min_new_candidates = 1;
-  options.max_profiles = 1;
-  EXPECT_EQ(greedy_profile_cover(hand_relation(), options).chosen.size(), 1u);
-}
-
 using Sampled = testing::SampledWithSpeeds;
 Sampled sampled(std::size_t n, std::uint64_t seed) { return testing::sampled_with_speeds(n, seed); }
 using testing::small_grid;
-
-TEST(DynamicSet, RelationMatchesMaterialisationPairByPair) {
-  const Sampled c = sampled(200, 11);
-  const auto profiles = small_grid();
-  DynamicSetModel model;
-  const ProfileTable table(model, profiles, c.speeds);
-  const CoverRelation relation = profile_cover_relation(table, c.futures, c.speeds, 2.0, false);
-  DynamicSet all;
-  all.profiles = profiles;
-  std::size_t pairs = 0;
-  for (std::size_t i = 0; i < c.futures.size(); ++i) {
-    const TrajectorySet at = all.materialise(c.speeds[i]);
-    for (std::size_t p = 0; p < profiles.size(); ++p) {
-      const bool close = within(trajectory_distance(at.trajectory(p), c.futures.trajectory(i), Metric::kMax), 2.0);
-      const auto row = relation.covered_by(p);
-      const bool listed = std::binary_search(row.begin(), row.end(), static_cast<std::uint32_t>(i));
-      ASSERT_EQ(close, listed) << "profile " << p << ", candidate " << i;
-      pairs += close;
-    }
-  }
-  EXPECT_EQ(pairs, relation.candidates.size());
-  EXPECT_GT(pairs, 0u);
-}
 
 TEST(DynamicSet, PrunedSetCoversExactlyWhatItClaims) {
   const Sampled c = sampled(1500, 5);

@@ -194,14 +194,100 @@ TEST(FixedCover, RejectsBadOptionsAndNaN) {
   const TrajectorySet set = testing::points_on_a_line({0, 1});
   FixedCoverOptions options;
   options.epsilon_m = 0.0;
-  EXPECT_THROW(greedy_cover(set, options), std::invalid_argument);
+  EXPECT_THROW(greedy_cover(set, options), InputError);
   options.epsilon_m = -1.0;
-  EXPECT_THROW(greedy_cover(set, options), std::invalid_argument);
+  EXPECT_THROW(greedy_cover(set, options), InputError);
   options.epsilon_m = 1.0;
   options.repeats = 0;
-  EXPECT_THROW(greedy_cover(set, options), std::invalid_argument);
+  EXPECT_THROW(greedy_cover(set, options), InputError);
   options.repeats = 1;
   EXPECT_THROW(greedy_cover(testing::points_on_a_line({0, NAN}), options), InputError);
+}
+
+TEST(FixedCover, OptionMessagesNameFieldValueAndRule) {
+  FixedCoverOptions options;
+  EXPECT_EQ(options.validate(), "");
+  options.epsilon_m = -1.0;
+  EXPECT_EQ(options.validate(), "epsilon_m = -1: must be > 0 and finite");
+  options.epsilon_m = 2.0;
+  options.repeats = 0;
+  EXPECT_EQ(options.validate(), "repeats = 0: must be >= 1");
+  try {
+    greedy_cover(testing::points_on_a_line({0, 1}), options);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "FixedCoverOptions: repeats = 0: must be >= 1");
+  }
+}
+
+SizedCoverResult of_size(const TrajectorySet& set, std::size_t max_size, FixedCoverOptions options = {}) {
+  options.show_progress = false;
+  return greedy_cover_of_size(set, max_size, options);
+}
+
+// Points 0, 1, .., 9: the greedy cover has 10 elements below epsilon 1, {1, 4, 7, 8} in
+// [1, 2) (as HandComputedOnPointsOnALine: 1 covers 0..2, 4 covers 3..5, 7 covers 6..8,
+// then 8 is the lowest index covering 9), {2, 7} in [2, 5) at 2, and {4} from 5 on (4
+// is the lowest index within 5 of both ends).
+TEST(FixedCoverOfSize, HandComputedOnTenPointsOnALine) {
+  const TrajectorySet line = testing::points_on_a_line({0, 1, 2, 3, 4, 5, 6, 7, 8, 9});
+  // 1 element: 1, 2, 4 do not fit, 8 does; bisection in [4, 8]: 6, 5 fit, 4.5 .. 4.97 do
+  // not; it stops at hi = 5 (5 - 4.97 <= 1% of 5).
+  SizedCoverResult r = of_size(line, 1);
+  EXPECT_EQ(r.chosen, (std::vector<std::size_t>{4}));
+  EXPECT_EQ(r.epsilon_m, 5.0);
+  // 2 and 3 elements: 1 m does not fit, 2 m does; nothing below 2 m fits.
+  for (std::size_t k : {2u, 3u}) {
+    r = of_size(line, k);
+    EXPECT_EQ(r.chosen, (std::vector<std::size_t>{2, 7})) << k;
+    EXPECT_EQ(r.epsilon_m, 2.0) << k;
+  }
+  // 4 and 9 elements: 1 m fits (lo = 0), every epsilon below 1 m gives 10.
+  for (std::size_t k : {4u, 9u}) {
+    r = of_size(line, k);
+    EXPECT_EQ(r.chosen, (std::vector<std::size_t>{1, 4, 7, 8})) << k;
+    EXPECT_EQ(r.epsilon_m, 1.0) << k;
+  }
+  // max_size >= n: every epsilon fits; each point alone, epsilon 0.
+  for (std::size_t k : {10u, 11u}) {
+    r = of_size(line, k);
+    EXPECT_EQ(r.chosen, (std::vector<std::size_t>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9})) << k;
+    EXPECT_EQ(r.epsilon_m, 0.0) << k;
+  }
+  // The other options pass through: picks among uncovered candidates only end with 9.
+  FixedCoverOptions uncovered;
+  uncovered.uncovered_only = true;
+  uncovered.epsilon_m = -1.0;  // ignored
+  EXPECT_EQ(of_size(line, 4, uncovered).chosen, (std::vector<std::size_t>{1, 4, 7, 9}));
+}
+
+TEST(FixedCoverOfSize, BisectsToOnePercentAsTheExperimentDid) {
+  // Points 1.1 m apart: 2 elements from about 2.2 m. Epsilons tried: 1, 2, 4 (fits), then
+  // 3, 2.5, 2.25 (fit), 2.125, 2.1875 (do not), 2.21875, 2.203125 (fit): 2.203125 - 2.1875
+  // <= 1% of 2.203125.
+  std::vector<float> xs;
+  for (int i = 0; i < 10; ++i) xs.push_back(1.1f * static_cast<float>(i));
+  const SizedCoverResult r = of_size(testing::points_on_a_line(xs), 2);
+  EXPECT_EQ(r.chosen.size(), 2u);
+  EXPECT_EQ(r.epsilon_m, 2.203125);
+}
+
+TEST(FixedCoverOfSize, EdgeCases) {
+  // Duplicates cover each other at every epsilon: the cover that merges only identical
+  // candidates, epsilon 0.
+  SizedCoverResult r = of_size(testing::points_on_a_line({0, 0, 5}), 2);
+  EXPECT_EQ(r.chosen, (std::vector<std::size_t>{0, 2}));
+  EXPECT_EQ(r.epsilon_m, 0.0);
+  // Beyond the 256 m the doubling stops at: the cover at 256 m, too large.
+  r = of_size(testing::points_on_a_line({0, 1000}), 1);
+  EXPECT_EQ(r.chosen, (std::vector<std::size_t>{0, 1}));
+  EXPECT_EQ(r.epsilon_m, 256.0);
+  EXPECT_TRUE(of_size(TrajectorySet(0, 12, {}), 3).chosen.empty());
+  EXPECT_THROW(of_size(testing::points_on_a_line({0, 1}), 0), InputError);
+  FixedCoverOptions bad;
+  bad.repeats = 0;
+  EXPECT_THROW(of_size(testing::points_on_a_line({0, 1}), 1, bad), InputError);
+  EXPECT_THROW(of_size(testing::points_on_a_line({0, NAN}), 1), InputError);
 }
 
 TEST(FixedCover, EmptyCandidatesGiveAnEmptySet) {

@@ -1,4 +1,4 @@
-#include "covernet/trajset/neighbor_index.hpp"
+#include "covernet/trajset/detail/neighbor_index.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include "covernet/trajset/distance.hpp"
 #include "test_sets.hpp"
 
-namespace covernet::trajset {
+namespace covernet::trajset::detail {
 namespace {
 
 std::vector<std::uint32_t> brute_force(const TrajectorySet& set, std::size_t i, double eps) {
@@ -74,4 +74,4 @@ TEST(NeighborIndex, EmptySetHasNoNeighbours) {
 }
 
 }  // namespace
-}  // namespace covernet::trajset
+}  // namespace covernet::trajset::detail

@@ -16,7 +16,7 @@ TEST(TrajectorySet, HoldsKTimesTTimesTwoFloats) {
   EXPECT_EQ(set.stride(), 6u);
   EXPECT_EQ(set.trajectory(1)[0], 6.0f);
   EXPECT_EQ(set.trajectory(1)[5], 11.0f);
-  EXPECT_THROW(TrajectorySet(2, 3, {0, 1, 2}), std::invalid_argument);
+  EXPECT_THROW(TrajectorySet(2, 3, {0, 1, 2}), InputError);
 }
 
 TEST(TrajectorySet, SubsetKeepsTheOrderAsked) {

@@ -1,7 +1,7 @@
 # The CLI core, plus one <part>_commands.cpp for each optional module that was built
 # (raster, train: libtorch, experiment); main.cpp registers those behind COVERNET_CLI_<PART>.
-set(cli_sources output.cpp trajset_commands.cpp synth_commands.cpp nuscenes_commands.cpp predict_commands.cpp)
-set(cli_deps covernet::predict covernet::eval covernet::trajset covernet::synth covernet::viz covernet::data
+set(cli_sources output.cpp environment.cpp trajset_commands.cpp synth_commands.cpp nuscenes_commands.cpp predict_commands.cpp)
+set(cli_deps covernet::config covernet::predict covernet::eval covernet::trajset covernet::synth covernet::viz covernet::data
   covernet::io nlohmann_json::nlohmann_json CLI11::CLI11 OpenMP::OpenMP_CXX)
 set(cli_defs "")
 foreach(part raster train experiment)

@@ -8,7 +8,9 @@
 #include <vector>
 
 #include "covernet/cli/commands.hpp"
+#include "covernet/cli/environment.hpp"
 #include "covernet/cli/output.hpp"
+#include "covernet/core/error.hpp"
 #include "covernet/experiment/config.hpp"
 #include "covernet/experiment/experiment.hpp"
 
@@ -37,7 +39,16 @@ int run_experiment_command(const ExperimentArgs& a) {
   options.run_dir = a.out;
   options.dataroot_override = a.dataroot;
   options.only = split_names(a.only);
+  for (const std::string& name : options.only) {
+    if (!config.find_model(name)) {
+      std::string list;
+      for (const auto& m : config.models) list += (list.empty() ? "" : ", ") + m.name;
+      throw InputError("--only: '" + name + "' is not a model of " + a.config + " (" + list + ")");
+    }
+  }
   options.show_progress = !a.quiet;
+  options.distributed = distributed_env_from_environment();
+  options.follower_wait_s = experiment_follower_wait_s();
   const experiment::ExperimentResult result = experiment::run_experiment(config, options);
   print_summary(result.summary);
   return 0;

@@ -31,6 +31,9 @@ int main(int argc, char** argv) {
   }
   try {
     return action ? action() : 0;
+  } catch (const covernet::TrainingFailure& e) {
+    std::cerr << "covernet: training failed: " << e.what() << "\n";
+    return 4;
   } catch (const covernet::InputError& e) {
     std::cerr << "covernet: error: " << e.what() << "\n";
     return 1;

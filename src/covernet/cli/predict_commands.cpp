@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <filesystem>
-#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -17,8 +16,7 @@
 #include "covernet/data/nuscenes/predict_helper.hpp"
 #include "covernet/data/nuscenes/split.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
-#include "covernet/eval/evaluate.hpp"
-#include "covernet/eval/polygon_drivable_area.hpp"
+#include "covernet/eval/run_predictor.hpp"
 #include "covernet/predict/physics.hpp"
 #include "covernet/predict/submission.hpp"
 #ifdef COVERNET_CLI_TRAIN
@@ -75,22 +73,15 @@ int run_predict(const PredictArgs& a) {
 #endif
   const ns::PredictHelper helper(tables);
   const ns::PredictionSplit split = ns::load_prediction_split(a.dataroot, a.split);
-  std::vector<predict::Prediction> predictions;
-  predictions.reserve(split.tokens.size());
-  {
-    Progress progress("predict " + a.model, split.tokens.size(), !a.quiet);
-    // Learned models run batches (their predict_batch); the baselines one at a time.
-    const std::size_t chunk = learned ? 16 : 1;
-    std::vector<data::AgentSample> samples;
-    for (std::size_t i = 0; i < split.tokens.size(); i += chunk) {
-      samples.clear();
-      for (std::size_t j = i; j < std::min(i + chunk, split.tokens.size()); ++j) {
-        samples.push_back(helper.agent_sample(split.tokens[j]));
-      }
-      for (auto& p : predictor->predict_batch(samples)) predictions.push_back(std::move(p));
-      progress.update(predictions.size());
-    }
-  }
+  // Every agent of the split (the challenge's splits hold only agents with a full future).
+  std::vector<data::AgentSample> samples;
+  samples.reserve(split.tokens.size());
+  for (const std::string& token : split.tokens) samples.push_back(helper.agent_sample(token));
+  eval::PredictOptions po;
+  po.batch_size = learned ? 16 : 1;  // learned models batch their rasters
+  po.label = "predict " + a.model;
+  po.show_progress = !a.quiet;
+  const std::vector<predict::Prediction> predictions = eval::predict_samples(*predictor, samples, po);
   predict::write_submission(a.out, predictions);
   print_summary({{"command", "predict"},
                  {"model", a.model},
@@ -107,30 +98,25 @@ int run_evaluate(const EvaluateArgs& a) {
   const auto predictions = predict::read_submission(a.predictions);
   const ns::Tables tables = load_tables(a.dataroot, a.version, a.quiet);
   const ns::PredictHelper helper(tables);
-  // The ground truth of every predicted token, as compute_metrics asks the helper for it.
-  eval::GroundTruthByToken truth;
+  // The agent of every predicted token: its ground truth, as compute_metrics asks the
+  // helper for it.
+  std::vector<data::AgentSample> samples;
+  samples.reserve(predictions.size());
   {
     Progress progress("ground truth", predictions.size(), !a.quiet);
     for (std::size_t i = 0; i < predictions.size(); ++i) {
       const std::string token = predictions[i].token();
       try {
-        const auto sample = helper.agent_sample(token);
-        truth[token] = {sample.future_global, sample.map_name};
+        samples.push_back(helper.agent_sample(token));
       } catch (const InputError& e) {
         throw InputError(located(a.predictions, "record " + std::to_string(i) + ": unknown token: " + e.what()));
       }
       progress.update(i + 1);
     }
   }
-  std::map<std::string, std::unique_ptr<eval::PolygonDrivableArea>> areas;
-  eval::DrivableAreaLookup lookup;
-  if (!a.no_off_road) {
-    lookup = [&](const std::string& map) -> const eval::DrivableArea* {
-      auto& slot = areas[map];
-      if (!slot) slot = eval::load_polygon_drivable_area(a.dataroot, map, "use --no-off-road");
-      return slot.get();
-    };
-  }
+  const eval::GroundTruthByToken truth = eval::ground_truth_of(samples, 0);
+  eval::DrivableAreaCache areas(a.dataroot, "use --no-off-road");
+  const eval::DrivableAreaLookup lookup = a.no_off_road ? nullptr : areas.lookup();
   const eval::MetricsReport report = eval::evaluate(predictions, truth, {}, lookup, a.predictions);
   eval::write_metrics(a.out, report);
   json summary = report.to_json();

@@ -1,6 +1,6 @@
 // `covernet raster`: the CoverNet input raster of one agent token as a PNG, or of every
 // token of a prediction split into a folder (<token>.png each, on N threads). Flags map
-// onto raster::RasterParams; the last stdout line is a JSON summary.
+// onto raster::RasterOptions; the last stdout line is a JSON summary.
 
 #include <algorithm>
 #include <atomic>
@@ -32,34 +32,34 @@ using Clock = std::chrono::steady_clock;
 struct RasterArgs {
   std::string dataroot, version = "v1.0-mini", token, out, split, out_dir, fade = "saturation";
   double history_s = 1.0;
-  double resolution_m = 0.1, meters_ahead = 40.0, meters_behind = 10.0, meters_left = 25.0, meters_right = 25.0;
+  double resolution_m_per_px = 0.1, ahead_m = 40.0, behind_m = 10.0, left_m = 25.0, right_m = 25.0;
   bool devkit_parity = false, quiet = false;
   int threads = 0;  // 0: all hardware threads
 };
 
-raster::RasterParams params_of(const RasterArgs& a) {
+raster::RasterOptions params_of(const RasterArgs& a) {
   const auto fade = raster::parse_fade_mode(a.fade);
   if (!fade) throw InputError("--fade '" + a.fade + "': expected value or saturation");
-  raster::RasterParams p;
+  raster::RasterOptions p;
   p.fade = *fade;
   p.history_s = a.history_s;
   p.devkit_parity = a.devkit_parity;
-  p.resolution_m = a.resolution_m;
-  p.meters_ahead = a.meters_ahead;
-  p.meters_behind = a.meters_behind;
-  p.meters_left = a.meters_left;
-  p.meters_right = a.meters_right;
+  p.resolution_m_per_px = a.resolution_m_per_px;
+  p.ahead_m = a.ahead_m;
+  p.behind_m = a.behind_m;
+  p.left_m = a.left_m;
+  p.right_m = a.right_m;
   if (const std::string why = p.validate(); !why.empty()) throw InputError("raster parameters: " + why);
   return p;
 }
 
-nlohmann::json params_json(const raster::RasterParams& p) {
+nlohmann::json params_json(const raster::RasterOptions& p) {
   return {{"fade", std::string(raster::fade_mode_name(p.fade))},
           {"history_s", p.history_s},
           {"devkit_parity", p.devkit_parity},
           {"rows", p.rows()},
           {"cols", p.cols()},
-          {"resolution_m", p.resolution_m}};
+          {"resolution_m", p.resolution_m_per_px}};
 }
 
 int run_raster(const RasterArgs& a) {
@@ -68,7 +68,7 @@ int run_raster(const RasterArgs& a) {
   if (single && a.out.empty()) throw InputError("raster --token: --out FILE.png is required");
   if (!single && a.out_dir.empty()) throw InputError("raster --split: --out-dir DIR is required");
   if (a.threads < 0) throw InputError("--threads " + std::to_string(a.threads) + ": must be >= 0 (0: all cores)");
-  const raster::RasterParams params = params_of(a);
+  const raster::RasterOptions params = params_of(a);
   if (single) check_output_path(a.out, "--out");
 
   const auto start = Clock::now();
@@ -168,11 +168,11 @@ void add_raster_commands(CLI::App& app, Action& action) {
   c->add_option("--history-s", args->history_s, "Seconds of faded history")->capture_default_str();
   c->add_flag("--devkit-parity", args->devkit_parity,
               "Repeat the devkit's steps (its 800 px canvas, rotated agent layer): its pixels exactly");
-  c->add_option("--resolution-m", args->resolution_m, "Metres per pixel")->capture_default_str();
-  c->add_option("--meters-ahead", args->meters_ahead, "Metres ahead of the agent")->capture_default_str();
-  c->add_option("--meters-behind", args->meters_behind, "Metres behind")->capture_default_str();
-  c->add_option("--meters-left", args->meters_left, "Metres to the left")->capture_default_str();
-  c->add_option("--meters-right", args->meters_right, "Metres to the right")->capture_default_str();
+  c->add_option("--resolution-m", args->resolution_m_per_px, "Metres per pixel")->capture_default_str();
+  c->add_option("--meters-ahead", args->ahead_m, "Metres ahead of the agent")->capture_default_str();
+  c->add_option("--meters-behind", args->behind_m, "Metres behind")->capture_default_str();
+  c->add_option("--meters-left", args->left_m, "Metres to the left")->capture_default_str();
+  c->add_option("--meters-right", args->right_m, "Metres to the right")->capture_default_str();
   c->add_option("--threads", args->threads, "Threads for --split (0: all cores)")->capture_default_str();
   c->add_flag("--quiet", args->quiet, "No progress on stderr");
   c->callback([&action, args] { action = [args] { return run_raster(*args); }; });

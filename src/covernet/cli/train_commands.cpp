@@ -7,10 +7,11 @@
 #include <nlohmann/json.hpp>
 
 #include "covernet/cli/commands.hpp"
+#include "covernet/cli/environment.hpp"
 #include "covernet/cli/output.hpp"
 #include "covernet/core/error.hpp"
-#include "covernet/train/distributed.hpp"
 #include "covernet/train/train.hpp"
+#include "covernet/train/trainer.hpp"
 
 namespace covernet::cli {
 
@@ -24,13 +25,17 @@ struct TrainArgs {
 int run_train(const TrainArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   const train::TrainConfig config = train::load_train_config(a.config);
-  const train::DistributedEnv env = train::DistributedEnv::from_environment();
-  const train::TrainResult r = train::train(config, a.out, a.resume);
+  train::RunOptions options;
+  options.resume = a.resume;
+  options.distributed = distributed_env_from_environment();
+  const train::DistributedEnv& env = options.distributed;
+  train::set_compute_threads(config.threads);
+  const train::TrainResult r = train::train(config, a.out, options);
   if (env.is_main()) {
     print_summary({{"command", "train"},
                    {"config", a.config},
                    {"out", a.out},
-                   {"model", config.model.kind},
+                   {"model", std::string(config::name(config.model.kind))},
                    {"epochs_done", r.epochs_done},
                    {"steps_done", r.steps_done},
                    {"best_val_minADE_5", r.best_val_min_ade_5},

@@ -40,6 +40,23 @@ inline std::string printable_message(const std::string& text) {
 
 inline InputError::InputError(const std::string& what) : std::runtime_error(printable_message(what)) {}
 
+// A training run that failed on its own terms: the loss became NaN or infinite. Neither
+// bad input nor a bug in covernet, so the CLI reports it apart from both (exit code 4),
+// with where it happened.
+class TrainingFailure : public std::runtime_error {
+ public:
+  TrainingFailure(const std::string& what, int epoch, long long step, double lr)
+      : std::runtime_error(what), epoch_(epoch), step_(step), lr_(lr) {}
+  int epoch() const { return epoch_; }       // 1-based
+  long long step() const { return step_; }   // 1-based, counted over the whole run
+  double lr() const { return lr_; }
+
+ private:
+  int epoch_;
+  long long step_;
+  double lr_;
+};
+
 // "<where>: <what>" — the one spelling of a located message.
 inline std::string located(const std::string& where, const std::string& what) {
   return where.empty() ? what : where + ": " + what;

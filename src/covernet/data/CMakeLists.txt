@@ -11,4 +11,5 @@ covernet_library(data
           nuscenes/spatial_index.cpp
           nuscenes/map_expansion.cpp
           nuscenes/futures.cpp
+          nuscenes/split_samples.cpp
   DEPS covernet::core covernet::io covernet::geometry nlohmann_json::nlohmann_json)

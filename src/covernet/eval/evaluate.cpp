@@ -11,11 +11,12 @@ namespace covernet::eval {
 
 namespace {
 
-void check_ks(const std::vector<std::size_t>& ks, const char* field) {
-  if (ks.empty()) throw InputError(std::string("EvaluationOptions.") + field + " is empty");
+std::string check_ks(const std::vector<std::size_t>& ks, const char* field) {
+  if (ks.empty()) return std::string(field) + " = []: must hold at least one k";
   for (std::size_t k : ks) {
-    if (k == 0) throw InputError(std::string("EvaluationOptions.") + field + " holds 0: every k must be >= 1");
+    if (k == 0) return std::string(field) + " holds 0: every k must be >= 1";
   }
+  return "";
 }
 
 // Mean over rows, summed in row order like numpy's mean(axis=0) of a C-ordered array.
@@ -35,20 +36,19 @@ std::string python_number(double v) {
 
 }  // namespace
 
-void EvaluationOptions::validate() const {
-  check_ks(k_to_report, "k_to_report");
-  check_ks(paper_ade_k, "paper_ade_k");
-  if (paper_hit_k == 0) throw InputError("EvaluationOptions.paper_hit_k = 0: must be >= 1");
+std::string EvaluationOptions::validate() const {
+  if (std::string problem = check_ks(k_to_report, "k_to_report"); !problem.empty()) return problem;
+  if (std::string problem = check_ks(paper_ade_k, "paper_ade_k"); !problem.empty()) return problem;
+  if (paper_hit_k == 0) return "paper_hit_k = 0: must be >= 1";
   if (!(miss_tolerance_m > 0.0) || !std::isfinite(miss_tolerance_m)) {
-    throw InputError("EvaluationOptions.miss_tolerance_m = " + std::to_string(miss_tolerance_m) +
-                     ": must be positive and finite");
+    return "miss_tolerance_m = " + std::to_string(miss_tolerance_m) + ": must be positive and finite";
   }
   if (!(paper_hit_distance_m > 0.0) || !std::isfinite(paper_hit_distance_m)) {
-    throw InputError("EvaluationOptions.paper_hit_distance_m = " + std::to_string(paper_hit_distance_m) +
-                     ": must be positive and finite");
+    return "paper_hit_distance_m = " + std::to_string(paper_hit_distance_m) + ": must be positive and finite";
   }
-  if (timesteps == 0) throw InputError("EvaluationOptions.timesteps = 0: must be >= 1");
-  off_road.validate();
+  if (timesteps == 0) return "timesteps = 0: must be >= 1";
+  if (std::string problem = off_road.validate(); !problem.empty()) return "off_road." + problem;
+  return "";
 }
 
 std::string miss_rate_name(double tolerance_m) { return "MissRateTopK_" + python_number(tolerance_m); }
@@ -80,7 +80,7 @@ PredictionMetrics evaluate_prediction(const predict::Prediction& p, const Ground
 MetricsReport evaluate(const std::vector<predict::Prediction>& predictions, const GroundTruthByToken& truth,
                        const EvaluationOptions& o, const DrivableAreaLookup& drivable_areas,
                        const std::string& where) {
-  o.validate();
+  if (const std::string problem = o.validate(); !problem.empty()) throw InputError("EvaluationOptions." + problem);
   if (predictions.empty()) throw InputError(located(where, "no predictions to evaluate"));
   const predict::PredictionChecks checks{o.max_modes, o.timesteps};
   std::vector<std::vector<double>> ade, fde, miss, off, paper_ade;
@@ -158,6 +158,19 @@ nlohmann::ordered_json MetricsReport::to_json() const {
 
 void write_metrics(const std::filesystem::path& path, const MetricsReport& report) {
   io::write_text_atomic(path, report.to_json().dump(2) + "\n");
+}
+
+std::vector<double> hit_rate_by_k(const std::vector<predict::Prediction>& predictions, const GroundTruthByToken& truth,
+                                  std::size_t k_max, double distance_m) {
+  std::vector<double> hits(k_max, 0.0);
+  if (predictions.empty()) return hits;
+  for (const auto& p : predictions) {
+    const auto it = truth.find(p.token());
+    if (it == truth.end()) throw InputError("hit_rate_by_k: no ground truth for " + p.token());
+    for (std::size_t k = 1; k <= k_max; ++k) hits[k - 1] += hit_top_k(p, it->second.future_global, k, distance_m);
+  }
+  for (double& h : hits) h /= static_cast<double>(predictions.size());
+  return hits;
 }
 
 }  // namespace covernet::eval

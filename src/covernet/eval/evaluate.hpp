@@ -41,7 +41,7 @@ struct EvaluationOptions {
   std::size_t max_modes = predict::kMaxSubmissionModes;
   OffRoadOptions off_road;
 
-  void validate() const;
+  std::string validate() const;  // empty when usable, else "<field> = <value>: <rule>"
 };
 
 // What the evaluation needs to know about one token: the devkit helper's
@@ -100,6 +100,12 @@ std::string miss_rate_name(double tolerance_m);
 MetricsReport evaluate(const std::vector<predict::Prediction>& predictions, const GroundTruthByToken& truth,
                        const EvaluationOptions& options = {},
                        const DrivableAreaLookup& drivable_areas = nullptr, const std::string& where = "");
+
+// The paper's HitRate_{k, d} (Fig. 6) for k = 1 .. k_max: the fraction of predictions with
+// some top-k mode within max point-wise distance d of the ground truth (metrics.hpp
+// hit_top_k). InputError for a prediction without ground truth.
+std::vector<double> hit_rate_by_k(const std::vector<predict::Prediction>& predictions, const GroundTruthByToken& truth,
+                                  std::size_t k_max, double distance_m);
 
 void write_metrics(const std::filesystem::path& path, const MetricsReport& report);
 

@@ -45,19 +45,18 @@ bool DevkitMaskDrivableArea::contains(double x_m, double y_m) const {
   return drivable_[static_cast<std::size_t>(px.row) * cols_ + static_cast<std::size_t>(px.col)];
 }
 
-void OffRoadOptions::validate() const {
-  if (number_of_points < 2) {
-    throw InputError("OffRoadOptions.number_of_points = " + std::to_string(number_of_points) +
-                     ": must be at least 2");
-  }
+std::string OffRoadOptions::validate() const {
+  if (number_of_points < 2) return "number_of_points = " + std::to_string(number_of_points) + ": must be at least 2";
   if (!(smoothing_m2 >= 0.0) || !std::isfinite(smoothing_m2)) {
-    throw InputError("OffRoadOptions.smoothing_m2 = " + std::to_string(smoothing_m2) +
-                     ": must be finite and >= 0");
+    return "smoothing_m2 = " + std::to_string(smoothing_m2) + ": must be finite and >= 0";
   }
+  return "";
 }
 
 std::vector<geometry::Vec2> off_road_test_points(const predict::Trajectory& mode, const OffRoadOptions& options) {
-  options.validate();
+  if (const std::string problem = options.validate(); !problem.empty()) {
+    throw InputError("OffRoadOptions." + problem);
+  }
   // Exact repeats dropped, order kept (the devkit's loop over tuple(row)).
   std::set<std::pair<double, double>> seen;
   std::vector<geometry::Vec2> unique;

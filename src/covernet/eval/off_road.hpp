@@ -15,6 +15,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "covernet/geometry/pose2.hpp"
@@ -68,7 +69,7 @@ struct OffRoadOptions {
   // points may be up to this (m^2; devkit 0.1).
   double smoothing_m2 = 0.1;
 
-  void validate() const;
+  std::string validate() const;  // empty when usable, else "<field> = <value>: <rule>"
 };
 
 // The points the devkit tests for one mode (steps 1 and 2 above), global frame.

@@ -3,175 +3,57 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
-#include <set>
 
+#include "covernet/config/json_reader.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/core/safe_name.hpp"
 #include "covernet/io/json_file.hpp"
 
 namespace covernet::experiment {
 
+using config::ObjectReader;
 using nlohmann::json;
 
 namespace {
 
-// A JSON object read field by field: every read names "<where>: <path>.<key>", and
-// finish() rejects keys nobody read (typos must not be silently ignored).
-class Reader {
- public:
-  Reader(const json& j, std::string where, std::string path) : j_(j), where_(std::move(where)), path_(std::move(path)) {
-    if (!j_.is_object()) fail("", "must be a JSON object");
-  }
+constexpr const char* kDataOwned[] = {"dataroot", "version", "train_split", "val_split"};
+constexpr const char* kModelOwned[] = {"kind", "trajectory_set", "num_modes", "dynamic_anchors"};
 
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InputError(located(where_, field(key) + ": " + what));
-  }
-  std::string field(const std::string& key) const {
-    if (key.empty()) return path_.empty() ? std::string("top level") : path_;
-    return path_.empty() ? key : path_ + "." + key;
-  }
-  bool has(const std::string& key) const { return j_.contains(key); }
-  const json* get(const std::string& key) {
-    seen_.insert(key);
-    auto it = j_.find(key);
-    return it == j_.end() || it->is_null() ? nullptr : &*it;
-  }
-
-  void string(const std::string& key, std::string& out, bool required = false) {
-    const json* v = get(key);
-    if (!v) {
-      if (required) fail(key, "is required (a string)");
-      return;
-    }
-    if (!v->is_string()) fail(key, "must be a string, got " + io::json_excerpt(*v));
-    out = v->get<std::string>();
-  }
-  void number(const std::string& key, double& out, double min, bool min_exclusive = false) {
-    const json* v = get(key);
-    if (!v) return;
-    if (!v->is_number()) fail(key, "must be a number, got " + io::json_excerpt(*v));
-    const double x = v->get<double>();
-    if (!std::isfinite(x) || (min_exclusive ? !(x > min) : !(x >= min))) {
-      fail(key, io::json_excerpt(*v) + " must be " + (min_exclusive ? "> " : ">= ") + format_number(min));
-    }
-    out = x;
-  }
-  template <typename Int>
-  void integer(const std::string& key, Int& out, long long min) {
-    const json* v = get(key);
-    if (!v) return;
-    if (!v->is_number_integer()) fail(key, "must be an integer, got " + io::json_excerpt(*v));
-    // get<long long> would wrap 2^64 - 1 to -1 and static_cast<int> 2^32 + 1 to 1.
-    const long long max = static_cast<long long>(std::min<unsigned long long>(
-        std::numeric_limits<Int>::max(), std::numeric_limits<long long>::max()));
-    if (v->is_number_unsigned() ? v->get<unsigned long long>() > static_cast<unsigned long long>(max)
-                                : v->get<long long>() > max) {
-      fail(key, io::json_excerpt(*v) + " is out of range (at most " + std::to_string(max) + ")");
-    }
-    const long long x = v->get<long long>();
-    if (x < min) fail(key, std::to_string(x) + " must be >= " + std::to_string(min));
-    out = static_cast<Int>(x);
-  }
-  void boolean(const std::string& key, bool& out) {
-    const json* v = get(key);
-    if (!v) return;
-    if (!v->is_boolean()) fail(key, "must be true or false, got " + io::json_excerpt(*v));
-    out = v->get<bool>();
-  }
-  // Positive finite distances (or speeds >= 0 with allow_zero).
-  void numbers(const std::string& key, std::vector<double>& out, bool allow_zero = false) {
-    const json* v = get(key);
-    if (!v) return;
-    if (!v->is_array()) fail(key, "must be an array of numbers, got " + io::json_excerpt(*v));
-    out.clear();
-    for (std::size_t i = 0; i < v->size(); ++i) {
-      const json& e = (*v)[i];
-      const std::string at = key + "[" + std::to_string(i) + "]";
-      if (!e.is_number()) fail(at, "must be a number, got " + io::json_excerpt(e));
-      const double x = e.get<double>();
-      if (!std::isfinite(x) || (allow_zero ? x < 0.0 : !(x > 0.0))) {
-        fail(at, io::json_excerpt(e) + (allow_zero ? " must be >= 0" : " must be > 0"));
-      }
-      if (std::find(out.begin(), out.end(), x) != out.end()) fail(at, io::json_excerpt(e) + " is listed twice");
-      out.push_back(x);
-    }
-  }
-  void integers(const std::string& key, std::vector<int>& out, int min) {
-    const json* v = get(key);
-    if (!v) return;
-    if (!v->is_array()) fail(key, "must be an array of integers, got " + io::json_excerpt(*v));
-    out.clear();
-    for (std::size_t i = 0; i < v->size(); ++i) {
-      const json& e = (*v)[i];
-      const std::string at = key + "[" + std::to_string(i) + "]";
-      if (!e.is_number_integer() || e.get<long long>() < min || e.get<long long>() > 100000) {
-        fail(at, io::json_excerpt(e) + " must be an integer in [" + std::to_string(min) + ", 100000]");
-      }
-      const int x = e.get<int>();
-      if (std::find(out.begin(), out.end(), x) != out.end()) fail(at, io::json_excerpt(e) + " is listed twice");
-      out.push_back(x);
-    }
-  }
-  void object(const std::string& key, json& out) {
-    const json* v = get(key);
-    if (!v) return;
-    if (!v->is_object()) fail(key, "must be a JSON object, got " + io::json_excerpt(*v));
-    out = *v;
-  }
-  void finish() const {
-    for (auto it = j_.begin(); it != j_.end(); ++it) {
-      if (!seen_.count(it.key())) fail(io::cut_for_message(it.key()), "unknown field (see docs/experiment.md)");
-    }
-  }
-  const std::string& where() const { return where_; }
-
- private:
-  const json& j_;
-  std::string where_, path_;
-  std::set<std::string> seen_;
-};
-
-DataConfig parse_data(const json& j, const std::string& where) {
-  Reader r(j, where, "data");
+DataConfig parse_data(ObjectReader& r) {
   DataConfig d;
-  r.string("source", d.source, true);
-  if (d.source != "synth" && d.source != "nuscenes") {
-    r.fail("source", "'" + d.source + "' is not one of synth, nuscenes");
-  }
-  if (d.source == "synth") {
+  r.require("source", "synth or nuscenes");
+  r.enumeration("source", d.source);
+  if (d.source == DataSource::kSynth) {
     r.integer("scenes", d.scenes, 1);
-    long long seed = 0;
+    long long seed = 0;  // at most 2^63 - 1, as every integer the file format promises
     r.integer("seed", seed, 0);
     d.seed = static_cast<std::uint64_t>(seed);
-    r.number("val_fraction", d.val_fraction, 0.0, true);
+    r.number("val_fraction", d.val_fraction, 0.0, /*min_exclusive=*/true);
     if (d.val_fraction >= 1.0) r.fail("val_fraction", format_number(d.val_fraction) + " must be < 1");
     if (d.scenes < 2) r.fail("scenes", std::to_string(d.scenes) + ": a train and a val scene need >= 2");
     d.version = "v1.0-synth";
     r.string("version", d.version);
   } else {
-    std::string root;
-    r.string("dataroot", root);
-    d.dataroot = root;
-    r.string("version", d.version, true);
+    r.path("dataroot", d.dataroot);
+    r.require("version", "a string, e.g. v1.0-mini");
+    r.string("version", d.version);
   }
   r.string("train_split", d.train_split);
   r.string("val_split", d.val_split);
   if (d.train_split.empty()) r.fail("train_split", "must not be empty");
   if (d.val_split.empty()) r.fail("val_split", "must not be empty");
-  safe_file_stem(d.version, "data.version", where);
+  safe_file_stem(d.version, "data.version", r.where());
   r.finish();
   return d;
 }
 
-SetsConfig parse_sets(const json& j, const std::string& where) {
-  Reader r(j, where, "sets");
+SetsConfig parse_sets(ObjectReader& r) {
   SetsConfig s;
   r.numbers("fixed_epsilons_m", s.fixed_epsilons_m);
-  r.integers("fixed_sizes", s.fixed_sizes, 1);
+  r.integers("fixed_sizes", s.fixed_sizes, 1, 100000);
   r.numbers("dynamic_epsilons_m", s.dynamic_epsilons_m);
-  r.integers("dynamic_sizes", s.dynamic_sizes, 1);
-  r.number("dynamic_sizes_epsilon_m", s.dynamic_sizes_epsilon_m, 0.0, true);
+  r.integers("dynamic_sizes", s.dynamic_sizes, 1, 100000);
+  r.number("dynamic_sizes_epsilon_m", s.dynamic_sizes_epsilon_m, 0.0, /*min_exclusive=*/true);
   r.numbers("hybrid_epsilons_m", s.hybrid_epsilons_m);
   r.numbers("curve_epsilons_m", s.curve_epsilons_m);
   r.numbers("coverage_epsilons_m", s.coverage_epsilons_m);
@@ -182,60 +64,11 @@ SetsConfig parse_sets(const json& j, const std::string& where) {
   return s;
 }
 
-ModelEntry parse_model(const json& j, const std::string& where, const std::string& path) {
-  Reader r(j, where, path);
-  ModelEntry m;
-  r.string("name", m.name, true);
-  if (const std::string why = unsafe_file_stem_reason(m.name); !why.empty()) {
-    r.fail("name", "'" + m.name + "' cannot be a file name: " + why);
-  }
-  r.string("kind", m.kind, true);
-  const auto& kinds = model_kinds();
-  if (std::find(kinds.begin(), kinds.end(), m.kind) == kinds.end()) {
-    std::string list;
-    for (const auto& k : kinds) list += (list.empty() ? "" : ", ") + k;
-    r.fail("kind", "'" + m.kind + "' is not one of " + list);
-  }
-  r.string("set", m.set);
-  r.integer("num_modes", m.num_modes, 1);
-  r.string("label", m.label);
-  r.object("model", m.model);
-  r.object("training", m.training);
-  if (m.kind == "covernet" || m.kind == "multipath") {
-    if (m.set.empty()) r.fail("set", "is required for kind " + m.kind + " (a set of the sets section, e.g. fixed_eps4)");
-    if (r.has("num_modes")) r.fail("num_modes", "is given by the set for kind " + m.kind);
-  } else if (m.kind == "mtp") {
-    if (m.num_modes < 1) r.fail("num_modes", "is required for kind mtp (1, 3, 16, 64 in the paper)");
-    if (!m.set.empty()) r.fail("set", "is not used by kind mtp");
-  } else {
-    if (!m.set.empty()) r.fail("set", "is not used by the physics baseline " + m.kind);
-    if (r.has("num_modes")) r.fail("num_modes", "is not used by the physics baseline " + m.kind);
-    if (!m.model.empty() || !m.training.empty()) {
-      r.fail(m.model.empty() ? "training" : "model", "is not used by the physics baseline " + m.kind);
-    }
-  }
-  for (const char* owned : {"kind", "trajectory_set", "num_modes", "dynamic_anchors"}) {
-    if (m.model.contains(owned)) {
-      r.fail(std::string("model.") + owned, "is set by the experiment from the entry's kind/set/num_modes");
-    }
-  }
-  if (m.training.contains("data")) {
-    for (const char* owned : {"dataroot", "version", "train_split", "val_split"}) {
-      if (m.training["data"].contains(owned)) {
-        r.fail(std::string("training.data.") + owned, "is set by the experiment from its data section");
-      }
-    }
-  }
-  r.finish();
-  return m;
-}
-
-EvaluationConfig parse_evaluation(const json& j, const std::string& where) {
-  Reader r(j, where, "evaluation");
+EvaluationConfig parse_evaluation(ObjectReader& r) {
   EvaluationConfig e;
   r.integer("max_samples", e.max_samples, 0);
   r.integer("hit_k_max", e.hit_k_max, 1);
-  r.number("hit_distance_m", e.hit_distance_m, 0.0, true);
+  r.number("hit_distance_m", e.hit_distance_m, 0.0, /*min_exclusive=*/true);
   r.integer("top_modes", e.top_modes, 1);
   if (e.top_modes > 25) r.fail("top_modes", std::to_string(e.top_modes) + " must be <= 25 (the challenge's limit)");
   if (e.hit_k_max > e.top_modes) {
@@ -244,20 +77,136 @@ EvaluationConfig parse_evaluation(const json& j, const std::string& where) {
   r.boolean("off_road", e.off_road);
   r.integer("examples", e.examples, 0);
   if (e.examples > 8) r.fail("examples", std::to_string(e.examples) + " must be <= 8");
-  if (const json* v = r.get("example_models")) {
-    if (!v->is_array()) r.fail("example_models", "must be an array of model names");
-    for (const json& n : *v) {
-      if (!n.is_string()) r.fail("example_models", "must be an array of model names, got " + io::json_excerpt(n));
-      e.example_models.push_back(n.get<std::string>());
-    }
-  }
+  r.strings("example_models", e.example_models);
   r.finish();
   return e;
 }
 
-}  // namespace
+// The fields of a training block that the experiment sets itself, refused when a block
+// sets them (`json` is the block as written, `path` where it sits).
+void refuse_owned_fields(const ObjectReader& r, const json& block, const std::string& key, const char* why) {
+  if (block.contains("data") && block["data"].is_object()) {
+    for (const char* owned : kDataOwned) {
+      if (block["data"].contains(owned)) {
+        r.fail(key + ".data." + owned, "is set by the experiment from its data section");
+      }
+    }
+  }
+  if (block.contains("model") && block["model"].is_object()) {
+    for (const char* owned : kModelOwned) {
+      if (block["model"].contains(owned)) r.fail(key + ".model." + owned, why);
+    }
+  }
+}
 
-bool ModelEntry::learned() const { return kind == "covernet" || kind == "mtp" || kind == "multipath"; }
+// The training section: config::TrainConfig fields laid over its defaults.
+config::TrainConfig parse_training_defaults(ObjectReader& top) {
+  config::TrainConfig t;
+  if (const json* block = top.get("training")) {
+    if (!block->is_object()) top.fail("training", "expected a JSON object, got " + io::json_excerpt(*block));
+    refuse_owned_fields(top, *block, "training", "is set per model entry (kind, set, num_modes)");
+    ObjectReader r(*block, top.where(), top.path_of("training"));
+    config::read_train_fields(r, t);
+    r.finish();
+  }
+  return t;
+}
+
+// Whether a training block as written gives the model's input size (else the raster's).
+bool gives_input_size(const json* block) {
+  return block && block->is_object() && block->contains("model") && (*block)["model"].is_object() &&
+         ((*block)["model"].contains("input_rows") || (*block)["model"].contains("input_cols"));
+}
+
+// A learned entry's typed training config: the defaults, the entry's "training" and
+// "model" objects over them, then what the entry and the study own; validated now, so
+// that a typo in any model's block fails when the config loads.
+void read_learned_training(ObjectReader& r, ModelEntry& m, const ExperimentConfig& c, const SetSpec* spec,
+                           const json* defaults_block) {
+  m.training = c.training;
+  const json* training = r.get("training");
+  const json* model = r.get("model");
+  if (training) {
+    if (!training->is_object()) r.fail("training", "expected a JSON object, got " + io::json_excerpt(*training));
+    refuse_owned_fields(r, *training, "training", "is set by the experiment from the entry's kind/set/num_modes");
+    ObjectReader t(*training, r.where(), r.path_of("training"));
+    config::read_train_fields(t, m.training);
+    t.finish();
+  }
+  if (model) {
+    if (!model->is_object()) r.fail("model", "expected a JSON object, got " + io::json_excerpt(*model));
+    for (const char* owned : kModelOwned) {
+      if (model->contains(owned)) r.fail(std::string("model.") + owned, "is set by the experiment from the entry's kind/set/num_modes");
+    }
+    ObjectReader mr(*model, r.where(), r.path_of("model"));
+    config::read_model_fields(mr, m.training.model);
+    mr.finish();
+  }
+  config::ModelConfig& mc = m.training.model;
+  mc.kind = *config::learned_kind(m.kind);
+  if (m.kind == PredictorKind::kMtp) mc.num_modes = m.num_modes;
+  if (spec) {
+    mc.trajectory_set = spec->file();
+    mc.dynamic_anchors = m.kind == PredictorKind::kMultiPath && spec->kind != SetKind::kFixed;
+  }
+  // The model's input size follows the raster unless a block gives it.
+  const bool sized = gives_input_size(defaults_block) || gives_input_size(training) ||
+                     (model && (model->contains("input_rows") || model->contains("input_cols")));
+  if (!sized && m.training.raster.validate().empty()) {
+    mc.input_rows = m.training.raster.rows();
+    mc.input_cols = m.training.raster.cols();
+  }
+  m.training.dataroot = c.data.dataroot;
+  m.training.version = c.data.version;
+  m.training.train_split = c.data.train_split;
+  m.training.val_split = c.data.val_split;
+  if (const std::string problem = m.training.validate(); !problem.empty()) {
+    r.fail("", "'" + m.name + "': training (the training section with this entry's training and model): " + problem);
+  }
+}
+
+ModelEntry parse_model(ObjectReader& r, const ExperimentConfig& c, const std::vector<SetSpec>& specs,
+                       const json* defaults_block) {
+  ModelEntry m;
+  r.require("name", "a string");
+  r.string("name", m.name);
+  if (const std::string why = unsafe_file_stem_reason(m.name); !why.empty()) {
+    r.fail("name", "'" + m.name + "' cannot be a file name: " + why);
+  }
+  if (c.find_model(m.name)) r.fail("name", "'" + m.name + "' is used twice");
+  r.require("kind", "a string");
+  r.enumeration("kind", m.kind);
+  r.string("set", m.set);
+  r.integer("num_modes", m.num_modes, 1);
+  r.string("label", m.label);
+  const std::string kind(config::name(m.kind));
+  const SetSpec* spec = nullptr;
+  if (m.kind == PredictorKind::kCoverNet || m.kind == PredictorKind::kMultiPath) {
+    if (m.set.empty()) r.fail("set", "is required for kind " + kind + " (a set of the sets section, e.g. fixed_eps4)");
+    if (r.has("num_modes")) r.fail("num_modes", "is given by the set for kind " + kind);
+    const auto it = std::find_if(specs.begin(), specs.end(), [&](const SetSpec& s) { return s.name == m.set; });
+    if (it == specs.end()) {
+      std::string list;
+      for (const SetSpec& s : specs) list += (list.empty() ? "" : ", ") + s.name;
+      r.fail("set", "'" + m.set + "' is not a set of the sets section (" + (list.empty() ? "none configured" : list) + ")");
+    }
+    spec = &*it;
+  } else if (m.kind == PredictorKind::kMtp) {
+    if (m.num_modes < 1) r.fail("num_modes", "is required for kind mtp (1, 3, 16, 64 in the paper)");
+    if (!m.set.empty()) r.fail("set", "is not used by kind mtp");
+  } else {
+    if (!m.set.empty()) r.fail("set", "is not used by the physics baseline " + kind);
+    if (r.has("num_modes")) r.fail("num_modes", "is not used by the physics baseline " + kind);
+    for (const char* key : {"model", "training"}) {
+      if (r.has(key)) r.fail(key, "is not used by the physics baseline " + kind);
+    }
+  }
+  if (m.learned()) read_learned_training(r, m, c, spec, defaults_block);
+  r.finish();
+  return m;
+}
+
+}  // namespace
 
 const ModelEntry* ExperimentConfig::find_model(const std::string& model_name) const {
   for (const ModelEntry& m : models) {
@@ -272,78 +221,46 @@ std::string format_number(double value) {
   return text;
 }
 
-std::string SetSpec::file() const { return "sets/" + name + (kind == "fixed" ? ".npy" : ".json"); }
+std::string SetSpec::file() const { return "sets/" + name + (kind == SetKind::kFixed ? ".npy" : ".json"); }
 
 std::vector<SetSpec> set_specs(const SetsConfig& sets) {
   std::vector<SetSpec> out;
-  for (double e : sets.fixed_epsilons_m) out.push_back({"fixed_eps" + format_number(e), "fixed", e, 0});
-  for (int k : sets.fixed_sizes) out.push_back({"fixed_k" + std::to_string(k), "fixed", 0.0, k});
-  for (double e : sets.dynamic_epsilons_m) out.push_back({"dynamic_eps" + format_number(e), "dynamic", e, 0});
+  for (double e : sets.fixed_epsilons_m) out.push_back({"fixed_eps" + format_number(e), SetKind::kFixed, e, 0});
+  for (int k : sets.fixed_sizes) out.push_back({"fixed_k" + std::to_string(k), SetKind::kFixed, 0.0, k});
+  for (double e : sets.dynamic_epsilons_m) out.push_back({"dynamic_eps" + format_number(e), SetKind::kDynamic, e, 0});
   for (int k : sets.dynamic_sizes) {
-    out.push_back({"dynamic_k" + std::to_string(k), "dynamic", sets.dynamic_sizes_epsilon_m, k});
+    out.push_back({"dynamic_k" + std::to_string(k), SetKind::kDynamic, sets.dynamic_sizes_epsilon_m, k});
   }
-  for (double e : sets.hybrid_epsilons_m) out.push_back({"hybrid_eps" + format_number(e), "hybrid", e, 0});
+  for (double e : sets.hybrid_epsilons_m) out.push_back({"hybrid_eps" + format_number(e), SetKind::kHybrid, e, 0});
   return out;
 }
 
-const std::vector<std::string>& model_kinds() {
-  static const std::vector<std::string> kinds = {"constant_velocity_heading", "physics_oracle", "mtp",
-                                                 "multipath", "covernet"};
-  return kinds;
-}
-
 ExperimentConfig parse_experiment_config(const json& j, const std::string& where) {
-  Reader r(j, where, "");
+  ObjectReader top(j, where);
   ExperimentConfig c;
   c.source = where;
-  r.string("name", c.name);
+  top.string("name", c.name);
   if (const std::string why = unsafe_file_stem_reason(c.name); !why.empty()) {
-    r.fail("name", "'" + c.name + "' cannot be a file name: " + why);
+    top.fail("name", "'" + c.name + "' cannot be a file name: " + why);
   }
-  const json* data = r.get("data");
-  if (!data) r.fail("data", "is required");
-  c.data = parse_data(*data, where);
-  if (const json* s = r.get("sets")) c.sets = parse_sets(*s, where);
-  r.object("training", c.training);
-  if (c.training.contains("data") && c.training["data"].is_object()) {
-    for (const char* owned : {"dataroot", "version", "train_split", "val_split"}) {
-      if (c.training["data"].contains(owned)) {
-        r.fail(std::string("training.data.") + owned, "is set by the experiment from its data section");
-      }
-    }
-  }
-  if (c.training.contains("model") && c.training["model"].is_object()) {
-    for (const char* owned : {"kind", "trajectory_set", "num_modes", "dynamic_anchors"}) {
-      if (c.training["model"].contains(owned)) {
-        r.fail(std::string("training.model.") + owned, "is set per model entry (kind, set, num_modes)");
-      }
-    }
-  }
-  if (const json* e = r.get("evaluation")) c.evaluation = parse_evaluation(*e, where);
-  const json* models = r.get("models");
-  if (!models || !models->is_array() || models->empty()) r.fail("models", "is required: a non-empty array of models");
+  top.require("data", "a JSON object with the data's source");
+  if (auto data = top.object("data")) c.data = parse_data(*data);
+  if (auto sets = top.object("sets")) c.sets = parse_sets(*sets);
+  const json* defaults_block = j.contains("training") ? &j["training"] : nullptr;
+  c.training = parse_training_defaults(top);
+  if (auto evaluation = top.object("evaluation")) c.evaluation = parse_evaluation(*evaluation);
+  const json* models = top.get("models");
+  if (!models || !models->is_array() || models->empty()) top.fail("models", "is required: a non-empty array of models");
   const std::vector<SetSpec> specs = set_specs(c.sets);
   for (std::size_t i = 0; i < models->size(); ++i) {
-    const std::string path = "models[" + std::to_string(i) + "]";
-    ModelEntry m = parse_model((*models)[i], where, path);
-    if (c.find_model(m.name)) throw InputError(located(where, path + ".name: '" + m.name + "' is used twice"));
-    if (!m.set.empty()) {
-      const bool known = std::any_of(specs.begin(), specs.end(), [&](const SetSpec& s) { return s.name == m.set; });
-      if (!known) {
-        std::string list;
-        for (const SetSpec& s : specs) list += (list.empty() ? "" : ", ") + s.name;
-        throw InputError(located(where, path + ".set: '" + m.set + "' is not a set of the sets section (" +
-                                            (list.empty() ? "none configured" : list) + ")"));
-      }
-    }
+    ObjectReader r((*models)[i], where, "models[" + std::to_string(i) + "]");
+    ModelEntry m = parse_model(r, c, specs, defaults_block);
     c.models.push_back(std::move(m));
   }
   for (const std::string& n : c.evaluation.example_models) {
-    if (!c.find_model(n)) {
-      throw InputError(located(where, "evaluation.example_models: '" + n + "' is not a configured model"));
-    }
+    if (!c.find_model(n)) top.fail("evaluation.example_models", "'" + n + "' is not a configured model");
   }
-  r.finish();
+  top.finish();
   return c;
 }
 
@@ -352,8 +269,11 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
 }
 
 json to_json(const DataConfig& d) {
-  json j = {{"source", d.source}, {"version", d.version}, {"train_split", d.train_split}, {"val_split", d.val_split}};
-  if (d.source == "synth") {
+  json j = {{"source", std::string(config::name(d.source))},
+            {"version", d.version},
+            {"train_split", d.train_split},
+            {"val_split", d.val_split}};
+  if (d.source == DataSource::kSynth) {
     j["scenes"] = d.scenes;
     j["seed"] = d.seed;
     j["val_fraction"] = d.val_fraction;
@@ -364,13 +284,39 @@ json to_json(const DataConfig& d) {
 }
 
 json to_json(const ModelEntry& m) {
-  return {{"name", m.name}, {"kind", m.kind},       {"set", m.set},         {"num_modes", m.num_modes},
-          {"model", m.model}, {"training", m.training}, {"label", m.label}};
+  json j = {{"name", m.name}, {"kind", std::string(config::name(m.kind))}, {"set", m.set},
+            {"num_modes", m.num_modes}, {"label", m.label}};
+  if (m.learned()) j["training"] = config::to_json(m.training);
+  return j;
 }
 
 json to_json(const EvaluationConfig& e) {
   return {{"max_samples", e.max_samples}, {"hit_k_max", e.hit_k_max}, {"hit_distance_m", e.hit_distance_m},
           {"top_modes", e.top_modes},     {"off_road", e.off_road}};
+}
+
+json to_json(const SetsConfig& s) {
+  return {{"fixed_epsilons_m", s.fixed_epsilons_m},
+          {"fixed_sizes", s.fixed_sizes},
+          {"dynamic_epsilons_m", s.dynamic_epsilons_m},
+          {"dynamic_sizes", s.dynamic_sizes},
+          {"dynamic_sizes_epsilon_m", s.dynamic_sizes_epsilon_m},
+          {"hybrid_epsilons_m", s.hybrid_epsilons_m},
+          {"curve_epsilons_m", s.curve_epsilons_m},
+          {"coverage_epsilons_m", s.coverage_epsilons_m},
+          {"picture_speeds_mps", s.picture_speeds_mps},
+          {"control_grid", s.control_grid}};
+}
+
+json to_json(const ExperimentConfig& c) {
+  json models = json::array();
+  for (const ModelEntry& m : c.models) models.push_back(to_json(m));
+  json evaluation = to_json(c.evaluation);
+  evaluation["examples"] = c.evaluation.examples;
+  evaluation["example_models"] = c.evaluation.example_models;
+  return {{"source", c.source},           {"name", c.name},     {"data", to_json(c.data)},
+          {"sets", to_json(c.sets)},      {"models", models},   {"training", config::to_json(c.training)},
+          {"evaluation", evaluation}};
 }
 
 }  // namespace covernet::experiment

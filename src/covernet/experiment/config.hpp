@@ -30,10 +30,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "covernet/config/kinds.hpp"
+#include "covernet/config/train_config.hpp"
+
 namespace covernet::experiment {
 
+using config::DataSource;
+using config::PredictorKind;
+using config::SetKind;
+
 struct DataConfig {
-  std::string source = "synth";  // "synth" | "nuscenes"
+  DataSource source = DataSource::kSynth;
   // synth: the built-in world (synth::SynthOptions), written into RUN_DIR/data/world.
   int scenes = 24;
   std::uint64_t seed = 0;
@@ -60,16 +67,19 @@ struct SetsConfig {
 // One model of the study.
 struct ModelEntry {
   std::string name;  // a safe file stem (models/<name>/ holds its outputs)
-  // "constant_velocity_heading" | "physics_oracle" (physics, no training) |
-  // "covernet" | "mtp" | "multipath" (learned: need the libtorch build).
-  std::string kind;
+  // A physics baseline (no training) or a learned model (needs the libtorch build).
+  PredictorKind kind = PredictorKind::kConstantVelocityHeading;
   std::string set;    // covernet: its trajectory set; multipath: its anchors
   int num_modes = 0;  // mtp: number of regressed modes
-  nlohmann::json model = nlohmann::json::object();     // more model::ModelConfig fields
-  nlohmann::json training = nlohmann::json::object();  // overrides of the defaults
   std::string label;  // name shown in tables and figures (default: name)
+  // Learned models: the experiment's training defaults with this entry's "training" and
+  // "model" overrides laid over them, typed and validated when the config loads. The
+  // model's kind and modes come from the entry; its trajectory_set is the set's file
+  // relative to RUN_DIR (sets/<set>.npy | .json), and data the study's, until the train
+  // stage makes them absolute (Experiment::train_config).
+  config::TrainConfig training;
 
-  bool learned() const;
+  bool learned() const { return config::learned_kind(kind).has_value(); }
   std::string display_name() const { return label.empty() ? name : label; }
 };
 
@@ -87,7 +97,9 @@ struct ExperimentConfig {
   std::string name = "experiment";
   DataConfig data;
   SetsConfig sets;
-  nlohmann::json training = nlohmann::json::object();  // train::TrainConfig JSON (partial)
+  // The "training" section: defaults of every learned model (its "model" part without kind,
+  // set or modes), as config::TrainConfig.
+  config::TrainConfig training;
   std::vector<ModelEntry> models;
   EvaluationConfig evaluation;
   std::string source;  // the file it was read from (messages)
@@ -98,7 +110,7 @@ struct ExperimentConfig {
 // A set the sets stage builds.
 struct SetSpec {
   std::string name;  // fixed_eps4, fixed_k16, dynamic_eps3, dynamic_k16, hybrid_eps4
-  std::string kind;  // "fixed" | "dynamic" | "hybrid"
+  SetKind kind = SetKind::kFixed;
   double epsilon_m = 0.0;   // 0 for the _k sets of fixed kind (found by bisection)
   int max_size = 0;         // _k sets: at most this many elements
   std::string file() const; // relative to RUN_DIR: sets/<name>.npy | .json
@@ -108,9 +120,6 @@ std::vector<SetSpec> set_specs(const SetsConfig& sets);
 // "%g" of a distance, the spelling inside set names.
 std::string format_number(double value);
 
-// The kinds a model entry may have, in documentation order.
-const std::vector<std::string>& model_kinds();
-
 // Strict parse (see the top of this file). `where` names the file in messages.
 ExperimentConfig parse_experiment_config(const nlohmann::json& j, const std::string& where);
 ExperimentConfig load_experiment_config(const std::filesystem::path& path);
@@ -119,5 +128,8 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path);
 nlohmann::json to_json(const DataConfig& data);
 nlohmann::json to_json(const ModelEntry& model);
 nlohmann::json to_json(const EvaluationConfig& evaluation);
+nlohmann::json to_json(const SetsConfig& sets);
+// The whole config, canonical (RUN_DIR/config.json).
+nlohmann::json to_json(const ExperimentConfig& config);
 
 }  // namespace covernet::experiment

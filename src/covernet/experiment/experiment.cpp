@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <map>
 #include <memory>
 #include <set>
@@ -17,9 +16,8 @@
 #include "covernet/data/nuscenes/predict_helper.hpp"
 #include "covernet/data/nuscenes/split.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
-#include "covernet/eval/evaluate.hpp"
-#include "covernet/eval/metrics.hpp"
-#include "covernet/eval/polygon_drivable_area.hpp"
+#include "covernet/data/nuscenes/split_samples.hpp"
+#include "covernet/eval/run_predictor.hpp"
 #include "covernet/experiment/learned.hpp"
 #include "covernet/experiment/report.hpp"
 #include "covernet/experiment/stage.hpp"
@@ -29,6 +27,7 @@
 #include "covernet/predict/submission.hpp"
 #include "covernet/synth/dataroot.hpp"
 #include "covernet/trajset/control_profiles.hpp"
+#include "covernet/trajset/distance.hpp"
 #include "covernet/trajset/coverage.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
@@ -43,7 +42,9 @@ namespace ns = covernet::data::nuscenes;
 using nlohmann::json;
 
 std::string ExperimentOptions::validate() const {
-  if (run_dir.empty()) return "run_dir: must be given";
+  if (run_dir.empty()) return "run_dir = \"\": must be given";
+  if (std::string problem = distributed.validate(); !problem.empty()) return "distributed." + problem;
+  if (!(follower_wait_s >= 0.0)) return "follower_wait_s = " + std::to_string(follower_wait_s) + ": must be >= 0";
   return "";
 }
 
@@ -57,16 +58,45 @@ struct DataInfo {
   std::string version, train_split, val_split;
 };
 
-void maybe_fail(const ExperimentOptions& options, const std::string& stage) {
-  if (options.fail_in_stage == stage) {
+// The version of each stage's algorithm, part of its hashed inputs: raise one whenever
+// what that stage computes changes, so that an old RUN_DIR reruns it (and what follows)
+// rather than reusing what the old algorithm made.
+//   set 2: coverage at epsilon compares in float32 (trajset::coverage_at), as the cover.
+struct StageAlgorithm {
+  const char* family;
+  int version;
+};
+constexpr StageAlgorithm kStageAlgorithms[] = {{"data", 1}, {"futures", 1}, {"set", 2},   {"curve", 1},
+                                               {"train", 1}, {"eval", 1},    {"report", 3}};
+
+// `inputs` with the version of the stage family's algorithm.
+json versioned(json inputs, std::string_view family) {
+  for (const StageAlgorithm& a : kStageAlgorithms) {
+    if (family == a.family) {
+      inputs["algorithm"] = a.version;
+      return inputs;
+    }
+  }
+  throw std::logic_error("experiment: no algorithm version for stage family " + std::string(family));
+}
+
+void maybe_fail(const ExperimentTestHooks& hooks, const std::string& stage) {
+  if (hooks.fail_in_stage == stage) {
     throw std::runtime_error("experiment: stage " + stage + " interrupted (test hook fail_in_stage)");
   }
 }
 
+// The agent-frame futures of a split and each one's speed (RUN_DIR/sets/<split>_*.npy).
+struct Futures;
+
 class Experiment {
  public:
-  Experiment(const ExperimentConfig& config, const ExperimentOptions& options)
-      : config_(config), options_(options), runner_(fs::absolute(options.run_dir), options.show_progress) {}
+  Experiment(const ExperimentConfig& config, const ExperimentOptions& options, const ExperimentTestHooks& hooks)
+      : config_(config),
+        options_(options),
+        hooks_(hooks),
+        runner_(fs::absolute(options.run_dir), options.show_progress),
+        rank_(options.distributed.rank) {}
 
   ExperimentResult run();
 
@@ -76,6 +106,9 @@ class Experiment {
   void stage_data();
   void stage_futures();
   void stage_sets();
+  std::vector<double> build_fixed_set(const SetSpec& spec, const Futures& train, const Futures& val, json& summary);
+  std::vector<double> build_dynamic_set(const SetSpec& spec, const Futures& train, const Futures& val,
+                                        json& summary);
   void stage_curve();
   void stage_train(const ModelEntry& m);
   void stage_eval(const ModelEntry& m);
@@ -94,13 +127,15 @@ class Experiment {
     tables();
     return *helper_;
   }
-  json train_json(const ModelEntry& m) const;
+  config::TrainConfig train_config(const ModelEntry& m) const;
   json train_inputs(const ModelEntry& m) const;
   json eval_inputs(const ModelEntry& m) const;
   std::size_t modes_of(const ModelEntry& m) const;
+  std::unique_ptr<predict::Predictor> predictor_of(const ModelEntry& m);
 
   const ExperimentConfig& config_;
   const ExperimentOptions& options_;
+  const ExperimentTestHooks& hooks_;
   StageRunner runner_;
   DataInfo data_;
   std::vector<const ModelEntry*> selected_;
@@ -118,7 +153,7 @@ void Experiment::select_models() {
     if (!config_.find_model(n)) {
       std::string list;
       for (const ModelEntry& m : config_.models) list += (list.empty() ? "" : ", ") + m.name;
-      throw InputError("--only: '" + n + "' is not a model of " + config_.source + " (" + list + ")");
+      throw InputError(located(config_.source, "'" + n + "' is not one of its models (" + list + ")"));
     }
   }
   for (const ModelEntry& m : config_.models) {
@@ -127,11 +162,10 @@ void Experiment::select_models() {
   // Fail before any work when the build cannot run a selected model.
   for (const ModelEntry* m : selected_) {
     if (m->learned() && !learned_models_available()) {
-      throw InputError(located(config_.source, "model '" + m->name + "' (kind " + m->kind +
+      throw InputError(located(config_.source, "model '" + m->name + "' (kind " + std::string(config::name(m->kind)) +
                                                    "): this build of covernet has no libtorch (covernet_train "
                                                    "was not built), so learned models cannot run; rebuild with "
-                                                   "libtorch-dev installed, or pass --only with the physics "
-                                                   "baselines"));
+                                                   "libtorch-dev installed, or run only the physics baselines"));
     }
   }
 }
@@ -141,8 +175,8 @@ void Experiment::stage_data() {
   data_.version = d.version;
   data_.train_split = d.train_split;
   data_.val_split = d.val_split;
-  json inputs = to_json(d);
-  if (d.source == "synth") {
+  json inputs = versioned(to_json(d), "data");
+  if (d.source == DataSource::kSynth) {
     data_.dataroot = run_dir() / "data" / "world";
     const auto& r = runner_.run("data", inputs, "data/world", [&](bool) {
       synth::SynthOptions s;
@@ -155,7 +189,7 @@ void Experiment::stage_data() {
       s.overview_png = run_dir() / "data" / "world_scene0.png";
       if (const std::string p = s.validate(); !p.empty()) throw InputError(located(config_.source, "data: " + p));
       const synth::SynthSummary sum = synth::generate_dataroot(s);
-      maybe_fail(options_, "data");
+      maybe_fail(hooks_, "data");
       return StageOutcome{{"data/world/" + d.version + "/sample_annotation.json",
                            "data/world/maps/prediction/splits.json", "data/world_scene0.png"},
                           {{"dataroot", "data/world"},
@@ -181,7 +215,7 @@ void Experiment::stage_data() {
     const auto& r = runner_.run("data", inputs, "", [&](bool) {
       const auto train = ns::load_prediction_split(data_.dataroot, d.train_split);
       const auto val = ns::load_prediction_split(data_.dataroot, d.val_split);
-      maybe_fail(options_, "data");
+      maybe_fail(hooks_, "data");
       return StageOutcome{{},
                           {{"dataroot", data_.dataroot.string()},
                            {"train_samples", train.tokens.size()},
@@ -194,7 +228,7 @@ void Experiment::stage_data() {
 }
 
 void Experiment::stage_futures() {
-  const json inputs = {{"data", data_hash_}, {"horizon", 12}, {"future_s", 6.0}};
+  const json inputs = versioned({{"data", data_hash_}, {"horizon", 12}, {"future_s", 6.0}}, "futures");
   const auto& r = runner_.run("futures", inputs, "", [&](bool) {
     fs::create_directories(run_dir() / "sets");
     json summary = json::object();
@@ -210,7 +244,7 @@ void Experiment::stage_futures() {
       io::write_npy(run_dir() / "sets" / (prefix + "_futures.npy"), {f.tokens.size(), f.horizon, 2}, f.futures);
       io::write_npy(run_dir() / "sets" / (prefix + "_states.npy"), {f.tokens.size(), 3}, f.states);
       summary[prefix] = {{"split", split}, {"n", f.tokens.size()}, {"skipped_short", f.skipped_short}};
-      maybe_fail(options_, "futures");
+      maybe_fail(hooks_, "futures");
     }
     return StageOutcome{{"sets/train_futures.npy", "sets/train_states.npy", "sets/val_futures.npy",
                          "sets/val_states.npy"},
@@ -253,99 +287,84 @@ trajset::DynamicCoverOptions dynamic_options(double epsilon_m, std::size_t horiz
   return o;
 }
 
+// A fixed set (the greedy cover at spec's epsilon, or of at most spec.max_size elements)
+// of the train futures, written to its file; returns each val future's distance to it.
+std::vector<double> Experiment::build_fixed_set(const SetSpec& spec, const Futures& train, const Futures& val,
+                                                json& summary) {
+  trajset::FixedCoverOptions fo;
+  std::vector<std::size_t> chosen;
+  double eps = spec.epsilon_m;
+  if (spec.max_size > 0) {
+    fo.show_progress = false;
+    trajset::SizedCoverResult sized = trajset::greedy_cover_of_size(train.futures, static_cast<std::size_t>(spec.max_size), fo);
+    chosen = std::move(sized.chosen);
+    eps = sized.epsilon_m;
+  } else {
+    fo.epsilon_m = eps;
+    fo.show_progress = options_.show_progress;
+    chosen = trajset::greedy_cover(train.futures, fo).chosen;
+  }
+  const trajset::TrajectorySet set = train.futures.subset(chosen);
+  maybe_fail(hooks_, "set/" + spec.name);
+  trajset::write_trajectory_set_npy(run_dir() / spec.file(), set);
+  summary["epsilon_m"] = eps;
+  summary["k"] = set.size();
+  return trajset::nearest_elements(set, val.futures, trajset::Metric::kMax, false).distance_m;
+}
+
+// A dynamic or hybrid set pruned from the train futures, written to its file; returns each
+// val future's distance to the set materialised at that future's own speed.
+std::vector<double> Experiment::build_dynamic_set(const SetSpec& spec, const Futures& train, const Futures& val,
+                                                  json& summary) {
+  const std::size_t horizon = train.futures.horizon();
+  const auto profiles = control_profiles(config_.sets, horizon, config_.source);
+  trajset::DynamicSet set;
+  if (spec.kind == SetKind::kDynamic) {
+    auto o = dynamic_options(spec.epsilon_m, horizon, options_.show_progress);
+    if (spec.max_size > 0) o.max_profiles = static_cast<std::size_t>(spec.max_size);
+    const auto cover = trajset::prune_profiles(train.futures, train.speeds, profiles, o);
+    set = trajset::make_dynamic_set(profiles, cover, o);
+    summary["train_coverage"] = static_cast<double>(cover.n_covered) / static_cast<double>(cover.n_candidates);
+  } else {
+    trajset::HybridSetOptions ho;
+    ho.dynamic = dynamic_options(spec.epsilon_m, horizon, options_.show_progress);
+    set = trajset::build_hybrid_set(train.futures, train.speeds, profiles, ho).set;
+    summary["train_coverage"] = 1.0;
+  }
+  maybe_fail(hooks_, "set/" + spec.name);
+  trajset::write_dynamic_set(run_dir() / spec.file(), set);
+  summary["epsilon_m"] = spec.epsilon_m;
+  summary["k"] = set.size();
+  summary["k_dynamic"] = set.profiles.size();
+  summary["k_fixed"] = set.fixed.size();
+  return trajset::nearest_in_dynamic_set(set, val.futures, val.speeds);
+}
+
 void Experiment::stage_sets() {
-  const std::vector<SetSpec> specs = set_specs(config_.sets);
   std::unique_ptr<Futures> train, val;  // read once, when a set needs building
-  auto load = [&] {
-    if (!train) {
-      train = std::make_unique<Futures>(read_futures(run_dir(), "train"));
-      val = std::make_unique<Futures>(read_futures(run_dir(), "val"));
-    }
-  };
-  for (const SetSpec& spec : specs) {
-    const json inputs = {{"futures", futures_hash_},
-                         {"kind", spec.kind},
-                         {"epsilon_m", spec.epsilon_m},
-                         {"max_size", spec.max_size},
-                         {"control_grid", spec.kind == "fixed" ? std::string() : config_.sets.control_grid},
-                         {"coverage_epsilons_m", config_.sets.coverage_epsilons_m}};
+  for (const SetSpec& spec : set_specs(config_.sets)) {
+    const std::string kind(config::name(spec.kind));
+    const json inputs = versioned(
+        {{"futures", futures_hash_},
+         {"kind", kind},
+         {"epsilon_m", spec.epsilon_m},
+         {"max_size", spec.max_size},
+         {"control_grid", spec.kind == SetKind::kFixed ? std::string() : config_.sets.control_grid},
+         {"coverage_epsilons_m", config_.sets.coverage_epsilons_m}},
+        "set");
     const auto& r = runner_.run("set/" + spec.name, inputs, "", [&](bool) {
-      load();
-      const bool progress = options_.show_progress;
-      const std::size_t horizon = train->futures.horizon();
-      json summary = {{"name", spec.name}, {"kind", spec.kind}, {"file", spec.file()}};
-      std::vector<double> nearest;  // per val future, max point-wise distance to the set
-      if (spec.kind == "fixed") {
-        trajset::FixedCoverOptions fo;
-        fo.show_progress = false;
-        auto cover = [&](double eps) {
-          fo.epsilon_m = eps;
-          return trajset::greedy_cover(train->futures, fo).chosen;
-        };
-        std::vector<std::size_t> chosen;
-        double eps = spec.epsilon_m;
-        if (spec.max_size > 0) {
-          // The smallest epsilon (to 1%) whose cover has at most max_size elements.
-          double lo = 0.0, hi = 1.0;
-          std::vector<std::size_t> best = cover(hi);
-          while (best.size() > static_cast<std::size_t>(spec.max_size) && hi < 200.0) {
-            lo = hi;
-            hi *= 2.0;
-            best = cover(hi);
-          }
-          while (hi - lo > 0.01 * hi) {
-            const double mid = 0.5 * (lo + hi);
-            auto c = cover(mid);
-            if (c.size() <= static_cast<std::size_t>(spec.max_size)) {
-              hi = mid;
-              best = std::move(c);
-            } else {
-              lo = mid;
-            }
-          }
-          chosen = std::move(best);
-          eps = hi;
-        } else {
-          fo.show_progress = progress;
-          chosen = cover(eps);
-        }
-        const trajset::TrajectorySet set = train->futures.subset(chosen);
-        maybe_fail(options_, "set/" + spec.name);
-        trajset::write_trajectory_set_npy(run_dir() / spec.file(), set);
-        summary["epsilon_m"] = eps;
-        summary["k"] = set.size();
-        nearest = trajset::nearest_elements(set, val->futures, trajset::Metric::kMax, false).distance_m;
-      } else {
-        const auto profiles = control_profiles(config_.sets, horizon, config_.source);
-        trajset::DynamicSet set;
-        if (spec.kind == "dynamic") {
-          auto o = dynamic_options(spec.epsilon_m, horizon, progress);
-          if (spec.max_size > 0) o.max_profiles = static_cast<std::size_t>(spec.max_size);
-          const auto cover = trajset::prune_profiles(train->futures, train->speeds, profiles, o);
-          set = trajset::make_dynamic_set(profiles, cover, o);
-          summary["train_coverage"] = static_cast<double>(cover.n_covered) / static_cast<double>(cover.n_candidates);
-        } else {
-          trajset::HybridSetOptions ho;
-          ho.dynamic = dynamic_options(spec.epsilon_m, horizon, progress);
-          const auto result = trajset::build_hybrid_set(train->futures, train->speeds, profiles, ho);
-          set = result.set;
-          summary["train_coverage"] = 1.0;
-        }
-        maybe_fail(options_, "set/" + spec.name);
-        trajset::write_dynamic_set(run_dir() / spec.file(), set);
-        summary["epsilon_m"] = spec.epsilon_m;
-        summary["k"] = set.size();
-        summary["k_dynamic"] = set.profiles.size();
-        summary["k_fixed"] = set.fixed.size();
-        nearest = trajset::nearest_in_dynamic_set(set, val->futures, val->speeds);
+      if (!train) {
+        train = std::make_unique<Futures>(read_futures(run_dir(), "train"));
+        val = std::make_unique<Futures>(read_futures(run_dir(), "val"));
       }
+      json summary = {{"name", spec.name}, {"kind", kind}, {"file", spec.file()}};
+      const std::vector<double> nearest = spec.kind == SetKind::kFixed ? build_fixed_set(spec, *train, *val, summary)
+                                                                       : build_dynamic_set(spec, *train, *val, summary);
+      // The float32 rule of the cover itself (trajset::within), as `covernet trajset coverage`.
+      const std::vector<double> covered = trajset::coverage_at(nearest, config_.sets.coverage_epsilons_m);
       json coverage = json::array();
-      for (double e : config_.sets.coverage_epsilons_m) {
-        std::size_t covered = 0;
-        for (double d : nearest) covered += d <= e ? 1 : 0;
-        coverage.push_back({{"epsilon_m", e},
-                            {"covered", nearest.empty() ? 0.0 : static_cast<double>(covered) /
-                                                                    static_cast<double>(nearest.size())}});
+      for (std::size_t i = 0; i < covered.size(); ++i) {
+        coverage.push_back({{"epsilon_m", config_.sets.coverage_epsilons_m[i]}, {"covered", covered[i]}});
       }
       summary["val_coverage"] = coverage;
       summary["n_val"] = nearest.size();
@@ -357,9 +376,10 @@ void Experiment::stage_sets() {
 
 void Experiment::stage_curve() {
   if (config_.sets.curve_epsilons_m.empty()) return;
-  const json inputs = {{"futures", futures_hash_},
-                       {"epsilons_m", config_.sets.curve_epsilons_m},
-                       {"control_grid", config_.sets.control_grid}};
+  const json inputs = versioned({{"futures", futures_hash_},
+                                 {"epsilons_m", config_.sets.curve_epsilons_m},
+                                 {"control_grid", config_.sets.control_grid}},
+                                "curve");
   const auto& r = runner_.run("curve", inputs, "", [&](bool) {
     const Futures train = read_futures(run_dir(), "train");
     const auto profiles = control_profiles(config_.sets, train.futures.horizon(), config_.source);
@@ -381,7 +401,7 @@ void Experiment::stage_curve() {
                           {"hybrid", hybrid},                         {"hybrid_dynamic", dyn},
                           {"hybrid_fixed", hfix},                     {"n_candidates", train.futures.size()},
                           {"n_profiles_grid", profiles.size()}};
-    maybe_fail(options_, "curve");
+    maybe_fail(hooks_, "curve");
     io::write_text_atomic(run_dir() / "sets" / "curve.json", summary.dump(2) + "\n");
     return StageOutcome{{"sets/curve.json"}, summary};
   });
@@ -389,90 +409,74 @@ void Experiment::stage_curve() {
 }
 
 std::size_t Experiment::modes_of(const ModelEntry& m) const {
-  if (m.kind == "mtp") return static_cast<std::size_t>(m.num_modes);
-  if (m.kind == "covernet" || m.kind == "multipath") {
+  if (m.kind == PredictorKind::kMtp) return static_cast<std::size_t>(m.num_modes);
+  if (m.kind == PredictorKind::kCoverNet || m.kind == PredictorKind::kMultiPath) {
     return sets_.at(m.set)->outcome.summary.at("k").get<std::size_t>();
   }
   return 1;
 }
 
-// The train::TrainConfig JSON of a learned model (train/config.cpp's schema): the
-// training defaults, the entry's overrides, the data of the study and the model's kind,
-// set and modes; the model's input size follows the raster unless given.
-json Experiment::train_json(const ModelEntry& m) const {
-  json j = config_.training;
-  j.merge_patch(m.training);
-  json model = j.value("model", json::object());
-  model.merge_patch(m.model);
-  model["kind"] = m.kind;
-  if (m.kind == "mtp") model["num_modes"] = m.num_modes;
+// The training config of a learned model: the entry's (typed and validated when the
+// config loaded) with what only the run knows: the dataroot (a --dataroot override, the
+// synthetic world's folder), the set's absolute path and, for MultiPath, the set's size.
+config::TrainConfig Experiment::train_config(const ModelEntry& m) const {
+  config::TrainConfig c = m.training;
+  c.dataroot = data_.dataroot;
+  c.version = data_.version;
+  c.train_split = data_.train_split;
+  c.val_split = data_.val_split;
   if (!m.set.empty()) {
     const StageResult* set = sets_.at(m.set);
-    model["trajectory_set"] = (run_dir() / set->outcome.summary.at("file").get<std::string>()).string();
-    if (m.kind == "multipath") {
-      model["num_modes"] = set->outcome.summary.at("k");
-      model["dynamic_anchors"] = set->outcome.summary.at("kind") != "fixed";
-    }
+    c.model.trajectory_set = run_dir() / set->outcome.summary.at("file").get<std::string>();
+    if (m.kind == PredictorKind::kMultiPath) c.model.num_modes = set->outcome.summary.at("k").get<int>();
   }
-  // raster::RasterParams::rows()/cols(): Python int() of extent / resolution.
-  const json raster = j.value("raster", json::object());
-  auto number = [&](const char* key, double fallback) {
-    return raster.contains(key) && raster.at(key).is_number() ? raster.at(key).get<double>() : fallback;
-  };
-  const double res = number("resolution_m", 0.1);
-  if (res > 0.0) {
-    if (!model.contains("input_rows")) {
-      model["input_rows"] = static_cast<int>(std::trunc((number("meters_ahead", 40.0) + number("meters_behind", 10.0)) / res));
-    }
-    if (!model.contains("input_cols")) {
-      model["input_cols"] = static_cast<int>(std::trunc((number("meters_left", 25.0) + number("meters_right", 25.0)) / res));
-    }
-  }
-  j["model"] = model;
-  json data = j.value("data", json::object());
-  data["dataroot"] = data_.dataroot.string();
-  data["version"] = data_.version;
-  data["train_split"] = data_.train_split;
-  data["val_split"] = data_.val_split;
-  j["data"] = data;
-  return j;
+  return c;
 }
 
 // Hashed without the absolute paths (a moved RUN_DIR still resumes): the set's and the
 // data's stage hashes stand for them.
 json Experiment::train_inputs(const ModelEntry& m) const {
-  json hashed = train_json(m);
+  json hashed = config::to_json(train_config(m));
   hashed["data"].erase("dataroot");
   hashed["model"].erase("trajectory_set");
-  return {{"data", data_hash_}, {"set", m.set.empty() ? std::string() : sets_.at(m.set)->hash}, {"train", hashed}};
+  return versioned(
+      {{"data", data_hash_}, {"set", m.set.empty() ? std::string() : sets_.at(m.set)->hash}, {"train", hashed}},
+      "train");
 }
 
 json Experiment::eval_inputs(const ModelEntry& m) const {
   json inputs = {{"data", data_hash_}, {"model", to_json(m)}, {"evaluation", to_json(config_.evaluation)}};
   if (m.learned()) inputs["train"] = json_hash(train_inputs(m));
-  return inputs;
+  return versioned(inputs, "eval");
 }
 
 void Experiment::stage_train(const ModelEntry& m) {
   const std::string stage = "train/" + m.name;
-  const json tj = train_json(m);
+  const config::TrainConfig tc = train_config(m);
   const json inputs = train_inputs(m);
   const std::string work = "models/" + m.name + "/train";
-  const auto& r = runner_.run(stage, inputs, work, [&](bool resume) {
-    const std::string where = config_.source + ": model '" + m.name + "'";
-    check_train_config(tj, where);
-    if (!runner_.follower()) {
-      io::write_text_atomic(run_dir() / "models" / m.name / "train_config.json", tj.dump(2) + "\n");
+  runner_.run(stage, inputs, work, [&](bool resume) {
+    if (const std::string problem = tc.validate(); !problem.empty()) {
+      throw InputError(located(config_.source, "model '" + m.name + "': " + problem));
     }
-    maybe_fail(options_, stage);
-    const TrainOutcome t = train_learned_model(tj, where, run_dir() / work, resume);
+    if (!runner_.follower()) {
+      io::write_text_atomic(run_dir() / "models" / m.name / "train_config.json", config::to_json(tc).dump(2) + "\n");
+    }
+    maybe_fail(hooks_, stage);
+    const TrainOutcome t = train_learned_model(tc, run_dir() / work, resume, options_.show_progress, options_.distributed);
     const fs::path best = fs::relative(fs::absolute(t.best_checkpoint), run_dir());
     return StageOutcome{{best.string(), "models/" + m.name + "/train_config.json"},
                         {{"checkpoint", best.string()},
                          {"epochs_done", t.epochs_done},
                          {"best_val_min_ade_5", t.best_val_min_ade_5}}};
   }, /*collective=*/true);
-  (void)r;
+}
+
+std::unique_ptr<predict::Predictor> Experiment::predictor_of(const ModelEntry& m) {
+  if (!m.learned()) return predict::make_physics_predictor(std::string(config::name(m.kind)));
+  const auto& t = runner_.results().at("train/" + m.name);
+  return load_learned_predictor(run_dir() / t.outcome.summary.at("checkpoint").get<std::string>(), tables(),
+                                config_.evaluation.top_modes);
 }
 
 void Experiment::stage_eval(const ModelEntry& m) {
@@ -482,72 +486,38 @@ void Experiment::stage_eval(const ModelEntry& m) {
   const std::string dir = "models/" + m.name;
   runner_.run(stage, inputs, "", [&](bool) {
     fs::create_directories(run_dir() / dir);
-    std::unique_ptr<predict::Predictor> predictor;
-    if (m.learned()) {
-      const auto& t = runner_.results().at("train/" + m.name);
-      predictor = load_learned_predictor(run_dir() / t.outcome.summary.at("checkpoint").get<std::string>(),
-                                         tables(), ev.top_modes);
-    } else {
-      predictor = predict::make_physics_predictor(m.kind);
-    }
+    const std::unique_ptr<predict::Predictor> predictor = predictor_of(m);
     const auto tokens =
         even_spread(ns::load_prediction_split(data_.dataroot, data_.val_split).tokens, ev.max_samples);
     // The agents with a full 6 s ground truth (the challenge's splits have only those).
-    std::vector<data::AgentSample> samples;
-    eval::GroundTruthByToken truth;
-    std::size_t skipped = 0;
-    for (const std::string& token : tokens) {
-      data::AgentSample s = helper().agent_sample(token);
-      if (s.future_global.size() < 12) {
-        ++skipped;
-        continue;
-      }
-      truth[token] = {predict::Trajectory(s.future_global.begin(), s.future_global.begin() + 12), s.map_name};
-      samples.push_back(std::move(s));
+    const ns::SplitSamples agents = ns::samples_with_full_future(helper(), tokens, 12);
+    const std::size_t skipped = agents.short_future;
+    if (agents.samples.empty()) {
+      throw InputError(data_.dataroot.string() + ": split " + data_.val_split + " has no agent to evaluate");
     }
-    if (samples.empty()) throw InputError(data_.dataroot.string() + ": split " + data_.val_split + " has no agent to evaluate");
-    std::vector<predict::Prediction> predictions;
-    predictions.reserve(samples.size());
-    {
-      Progress progress("predict " + m.name, samples.size(), options_.show_progress);
-      constexpr std::size_t kBatch = 32;
-      for (std::size_t i = 0; i < samples.size(); i += kBatch) {
-        const std::size_t n = std::min(kBatch, samples.size() - i);
-        for (auto& p : predictor->predict_batch(std::span(samples).subspan(i, n))) {
-          predictions.push_back(predict::keep_most_probable(p, static_cast<std::size_t>(ev.top_modes)));
-        }
-        progress.update(i + n);
-        if (i == 0) maybe_fail(options_, stage);
-      }
-    }
-    predict::write_submission(run_dir() / dir / "predictions.json", predictions);
-    std::map<std::string, std::unique_ptr<eval::PolygonDrivableArea>> areas;
-    eval::DrivableAreaLookup lookup;
-    if (ev.off_road) {
-      lookup = [&](const std::string& map) -> const eval::DrivableArea* {
-        auto& slot = areas[map];
-        if (!slot) slot = eval::load_polygon_drivable_area(data_.dataroot, map, "set evaluation.off_road to false");
-        return slot.get();
-      };
-    }
-    eval::EvaluationOptions eo;
-    eo.paper_hit_distance_m = ev.hit_distance_m;
-    const eval::MetricsReport report = eval::evaluate(predictions, truth, eo, lookup, stage);
+    eval::ScoreOptions so;
+    so.predict.top_modes = static_cast<std::size_t>(ev.top_modes);
+    so.predict.label = "predict " + m.name;
+    so.predict.show_progress = options_.show_progress;
+    so.predict.after_batch = [&](std::size_t done) {
+      if (done <= so.predict.batch_size) maybe_fail(hooks_, stage);  // after the first batch
+    };
+    so.evaluation.paper_hit_distance_m = ev.hit_distance_m;
+    so.hit_k_max = static_cast<std::size_t>(ev.hit_k_max);
+    so.where = stage;
+    eval::DrivableAreaCache areas(data_.dataroot, "set evaluation.off_road to false");
+    const eval::PredictorScore score =
+        eval::score_predictor(*predictor, agents.samples, so, ev.off_road ? areas.lookup() : nullptr);
+    predict::write_submission(run_dir() / dir / "predictions.json", score.predictions);
+    const eval::MetricsReport& report = score.report;
     eval::write_metrics(run_dir() / dir / "METRICS.json", report);
-    // Fig. 6: HitRate_{k, d} for k = 1 .. hit_k_max.
-    std::vector<double> hits(static_cast<std::size_t>(ev.hit_k_max), 0.0);
-    for (const auto& p : predictions) {
-      const auto& gt = truth.at(p.token()).future_global;
-      for (int k = 1; k <= ev.hit_k_max; ++k) {
-        hits[static_cast<std::size_t>(k - 1)] += eval::hit_top_k(p, gt, static_cast<std::size_t>(k), ev.hit_distance_m);
-      }
-    }
-    for (double& h : hits) h /= static_cast<double>(predictions.size());
+    const eval::EvaluationOptions& eo = so.evaluation;
+    const std::vector<double>& hits = score.hit_rate_by_k;
     const std::string d = format_number(ev.hit_distance_m);
     const std::size_t k5 = std::find(eo.k_to_report.begin(), eo.k_to_report.end(), 5) - eo.k_to_report.begin();
     json row = {{"model", m.name},
                 {"label", m.display_name()},
-                {"kind", m.kind},
+                {"kind", std::string(config::name(m.kind))},
                 {"modes", modes_of(m)},
                 {"n", report.n},
                 {"minADE_1", report.paper_min_ade_k.at(0)},
@@ -580,7 +550,7 @@ void Experiment::stage_report() {
       in.rows.push_back(r->outcome.summary.at("row"));
       evals[m.name] = r->hash;
     } else {
-      in.pending.push_back({m.name, "not run (not selected by --only, or not evaluated yet)"});
+      in.pending.push_back({m.name, "not run (not selected this time, or not evaluated yet)"});
     }
   }
   for (const SetSpec& spec : set_specs(config_.sets)) in.sets.push_back(sets_.at(spec.name)->outcome.summary);
@@ -602,36 +572,25 @@ void Experiment::stage_report() {
                        {"example_models", config_.evaluation.example_models},
                        {"picture_speeds_mps", config_.sets.picture_speeds_mps},
                        {"report_version", 2}};
-  runner_.run("report", inputs, "figures", [&](bool) {
+  runner_.run("report", versioned(inputs, "report"), "figures", [&](bool) {
     if (config_.evaluation.examples > 0 && !in.rows.empty()) in.helper = &helper();
-    maybe_fail(options_, "report");
+    maybe_fail(hooks_, "report");
     return StageOutcome{write_report(in), {{"rows", in.rows.size()}, {"pending", in.pending.size()}}};
   });
 }
 
 ExperimentResult Experiment::run() {
   const auto start = std::chrono::steady_clock::now();
-  if (const char* rank = std::getenv("RANK")) rank_ = std::atoi(rank);
   if (rank_ > 0) {
     // c10d: rank 0 runs and records every stage in the shared RUN_DIR; the other ranks
     // wait for its records and join it in training.
-    double wait_s = 6 * 3600.0;
-    if (const char* w = std::getenv("COVERNET_EXPERIMENT_WAIT_S")) wait_s = std::atof(w);
-    runner_.set_follower(wait_s);
+    runner_.set_follower(options_.follower_wait_s);
   }
   select_models();
   runner_.log("config " + config_.source + " -> " + run_dir().string() + " (" + std::to_string(selected_.size()) +
               " of " + std::to_string(config_.models.size()) + " models" +
               (rank_ > 0 ? ", c10d rank " + std::to_string(rank_) + ": training only" : "") + ")");
-  if (rank_ == 0) io::write_text_atomic(run_dir() / "config.json", [&] {
-    json c = {{"source", config_.source}, {"name", config_.name}, {"data", to_json(config_.data)}};
-    json models = json::array();
-    for (const ModelEntry& m : config_.models) models.push_back(to_json(m));
-    c["models"] = models;
-    c["training"] = config_.training;
-    c["evaluation"] = to_json(config_.evaluation);
-    return c.dump(2) + "\n";
-  }());
+  if (rank_ == 0) io::write_text_atomic(run_dir() / "config.json", to_json(config_).dump(2) + "\n");
   stage_data();
   stage_futures();
   stage_sets();
@@ -688,9 +647,10 @@ ExperimentResult Experiment::run() {
 
 }  // namespace
 
-ExperimentResult run_experiment(const ExperimentConfig& config, const ExperimentOptions& options) {
-  if (const std::string p = options.validate(); !p.empty()) throw InputError("experiment: " + p);
-  Experiment e(config, options);
+ExperimentResult run_experiment(const ExperimentConfig& config, const ExperimentOptions& options,
+                                const ExperimentTestHooks& hooks) {
+  if (const std::string p = options.validate(); !p.empty()) throw InputError("ExperimentOptions." + p);
+  Experiment e(config, options, hooks);
   return e.run();
 }
 

@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "covernet/config/distributed_env.hpp"
 #include "covernet/experiment/config.hpp"
 
 namespace covernet::experiment {
@@ -35,11 +36,20 @@ struct ExperimentOptions {
   // whose evaluation is complete, the others listed as not run.
   std::vector<std::string> only;
   bool show_progress = true;
-  // Test hook, not a user option: throw inside the named stage after it has written part
-  // of its outputs, as an interruption would leave it.
-  std::string fail_in_stage;
+  // The process group (the CLI reads RANK, WORLD_SIZE, ...). Rank 0 runs and records every
+  // stage; the other ranks wait for its records (at most follower_wait_s for each) and
+  // join it in training.
+  config::DistributedEnv distributed;
+  double follower_wait_s = 6 * 3600.0;
 
-  std::string validate() const;  // empty when usable
+  std::string validate() const;  // empty when usable, else "<field> = <value>: <rule>"
+};
+
+// Test-only hooks, kept apart from the user's options.
+struct ExperimentTestHooks {
+  // Throw inside the named stage after it has written part of its outputs, as an
+  // interruption would leave it.
+  std::string fail_in_stage;
 };
 
 struct ExperimentResult {
@@ -50,9 +60,14 @@ struct ExperimentResult {
 // Whether this build has the learned models (covernet_train linked in).
 bool built_with_training();
 
+// Each stage's inputs carry its algorithm's version (kStageAlgorithms in experiment.cpp),
+// raised whenever what a stage computes changes, so that a rerun after such a change does
+// not reuse a stale stage.
+//
 // Runs every stage that is not complete. Throws InputError for bad input (data, a
-// selected model the build cannot run, an unknown --only name) and whatever a stage throws;
-// what finished stays recorded, so a rerun resumes.
-ExperimentResult run_experiment(const ExperimentConfig& config, const ExperimentOptions& options);
+// selected model the build cannot run, an unknown model name in options.only) and
+// whatever a stage throws; what finished stays recorded, so a rerun resumes.
+ExperimentResult run_experiment(const ExperimentConfig& config, const ExperimentOptions& options,
+                                const ExperimentTestHooks& hooks = {});
 
 }  // namespace covernet::experiment

@@ -4,6 +4,7 @@
 
 #ifdef COVERNET_EXPERIMENT_WITH_TRAIN
 #include "covernet/train/train.hpp"
+#include "covernet/train/trainer.hpp"
 #endif
 
 namespace covernet::experiment {
@@ -12,14 +13,14 @@ namespace covernet::experiment {
 
 bool learned_models_available() { return true; }
 
-nlohmann::json check_train_config(const nlohmann::json& train_json, const std::string& where) {
-  return train::to_json(train::parse_train_config(train_json, where));
-}
-
-TrainOutcome train_learned_model(const nlohmann::json& train_json, const std::string& where,
-                                 const std::filesystem::path& run_dir, bool resume) {
-  const train::TrainConfig config = train::parse_train_config(train_json, where);
-  const train::TrainResult result = train::train(config, run_dir, resume);
+TrainOutcome train_learned_model(const config::TrainConfig& config, const std::filesystem::path& run_dir,
+                                 bool resume, bool show_progress, const config::DistributedEnv& distributed) {
+  train::RunOptions options;
+  options.resume = resume;
+  options.show_progress = show_progress;
+  options.distributed = distributed;
+  train::set_compute_threads(config.threads);
+  const train::TrainResult result = train::train(config, run_dir, options);
   return {result.best_checkpoint, result.epochs_done, result.best_val_min_ade_5};
 }
 
@@ -34,17 +35,15 @@ namespace {
 [[noreturn]] void no_libtorch(const std::string& what) {
   throw InputError(what + ": this build of covernet has no libtorch (covernet_train was not built), so the "
                           "learned models (covernet, mtp, multipath) cannot run; install libtorch-dev "
-                          "(scripts/install-deps), rebuild, or select only the physics baselines with --only");
+                          "(scripts/install-deps), rebuild, or run only the physics baselines");
 }
 }  // namespace
 
 bool learned_models_available() { return false; }
 
-nlohmann::json check_train_config(const nlohmann::json&, const std::string& where) { no_libtorch(where); }
-
-TrainOutcome train_learned_model(const nlohmann::json&, const std::string& where, const std::filesystem::path&,
-                                 bool) {
-  no_libtorch(where);
+TrainOutcome train_learned_model(const config::TrainConfig&, const std::filesystem::path& run_dir, bool, bool,
+                                 const config::DistributedEnv&) {
+  no_libtorch(run_dir.string());
 }
 
 std::unique_ptr<predict::Predictor> load_learned_predictor(const std::filesystem::path& checkpoint,

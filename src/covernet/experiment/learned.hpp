@@ -8,8 +8,8 @@
 #include <memory>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
+#include "covernet/config/distributed_env.hpp"
+#include "covernet/config/train_config.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
 #include "covernet/predict/predictor.hpp"
 
@@ -17,19 +17,15 @@ namespace covernet::experiment {
 
 bool learned_models_available();
 
-// Checks `train_json` with train::parse_train_config (messages located at `where`) and
-// returns its canonical form (train::to_json of the parsed config).
-nlohmann::json check_train_config(const nlohmann::json& train_json, const std::string& where);
-
 struct TrainOutcome {
   std::filesystem::path best_checkpoint;
   int epochs_done = 0;
   double best_val_min_ade_5 = 0.0;
 };
 
-// train::train(parse_train_config(train_json), run_dir, resume).
-TrainOutcome train_learned_model(const nlohmann::json& train_json, const std::string& where,
-                                 const std::filesystem::path& run_dir, bool resume);
+// train::set_compute_threads(config.threads), then train::train(config, run_dir, ...).
+TrainOutcome train_learned_model(const config::TrainConfig& config, const std::filesystem::path& run_dir,
+                                 bool resume, bool show_progress, const config::DistributedEnv& distributed);
 
 // train::load_predictor.
 std::unique_ptr<predict::Predictor> load_learned_predictor(const std::filesystem::path& checkpoint,

@@ -4,24 +4,17 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
-#include <set>
 #include <sstream>
 
-#include "covernet/core/error.hpp"
-#include "covernet/core/safe_name.hpp"
-#include "covernet/data/nuscenes/map_expansion.hpp"
 #include "covernet/geometry/frames.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/predict/submission.hpp"
+#include "covernet/raster/rasterizer.hpp"
 #include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
 #include "covernet/viz/canvas.hpp"
 #include "covernet/viz/plot.hpp"
 #include "covernet/viz/trajset_picture.hpp"
-
-#ifdef COVERNET_EXPERIMENT_WITH_RASTER
-#include "covernet/raster/rasterizer.hpp"
-#endif
 
 namespace covernet::experiment {
 
@@ -74,176 +67,51 @@ std::string html_escape(const std::string& s) {
 
 // --- Fig. 4: example predictions over the same input --------------------------------
 
-// The agent-frame window of a panel (metres): the raster's (paper §3.1).
-struct View {
-  double left_m = 25.0, right_m = 25.0, behind_m = 10.0, ahead_m = 40.0;
-};
-
-struct Rgb {
-  std::uint8_t r, g, b;
-};
-
-struct PanelImage {
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> rgb;  // row-major, 3 bytes per pixel
-};
-
-// Even-odd scanline fill of rings given in pixel coordinates (pixel centres at +0.5).
-void fill_rings(PanelImage& img, const std::vector<std::vector<viz::Point>>& rings, Rgb color) {
-  double y_lo = 1e300, y_hi = -1e300;
-  for (const auto& ring : rings) {
-    for (const auto& p : ring) {
-      y_lo = std::min(y_lo, p.y);
-      y_hi = std::max(y_hi, p.y);
-    }
-  }
-  const int row_begin = std::max(0, static_cast<int>(std::floor(y_lo)));
-  const int row_end = std::min(img.height - 1, static_cast<int>(std::ceil(y_hi)));
-  std::vector<double> xs;
-  for (int row = row_begin; row <= row_end; ++row) {
-    const double y = row + 0.5;
-    xs.clear();
-    for (const auto& ring : rings) {
-      for (std::size_t i = 0; i < ring.size(); ++i) {
-        const viz::Point a = ring[i], b = ring[(i + 1) % ring.size()];
-        if ((a.y <= y) != (b.y <= y)) xs.push_back(a.x + (y - a.y) / (b.y - a.y) * (b.x - a.x));
-      }
-    }
-    std::sort(xs.begin(), xs.end());
-    for (std::size_t i = 0; i + 1 < xs.size(); i += 2) {
-      const int c0 = std::max(0, static_cast<int>(std::ceil(xs[i] - 0.5)));
-      const int c1 = std::min(img.width - 1, static_cast<int>(std::floor(xs[i + 1] - 0.5)));
-      for (int c = c0; c <= c1; ++c) {
-        std::uint8_t* px = &img.rgb[(static_cast<std::size_t>(row) * img.width + c) * 3];
-        px[0] = color.r;
-        px[1] = color.g;
-        px[2] = color.b;
+// A raster resampled to rows x cols by nearest neighbour.
+raster::Image resample_nearest(const raster::Image& r, int rows, int cols) {
+  raster::Image img{rows, cols, std::vector<std::uint8_t>(static_cast<std::size_t>(rows) * cols * 3, 0)};
+  for (int row = 0; row < img.rows; ++row) {
+    for (int col = 0; col < img.cols; ++col) {
+      const int sr = row * r.rows / img.rows, sc = col * r.cols / img.cols;
+      for (int k = 0; k < 3; ++k) {
+        img.rgb[(static_cast<std::size_t>(row) * img.cols + col) * 3 + k] =
+            r.rgb[(static_cast<std::size_t>(sr) * r.cols + sc) * 3 + k];
       }
     }
   }
+  return img;
 }
 
+// The background of a Fig. 4 panel: the models' input raster (raster::Rasterizer at its
+// defaults, paper §3.1) resampled to the panel, and the panel's agent-frame window.
 class ExampleBackground {
  public:
-  ExampleBackground(const ns::PredictHelper& helper, int panel_px) : helper_(helper), panel_px_(panel_px) {
-#ifdef COVERNET_EXPERIMENT_WITH_RASTER
-    rasterizer_ = std::make_unique<raster::Rasterizer>(helper.tables(), raster::RasterParams{});
-    const auto& p = rasterizer_->params();
-    view_ = {p.meters_left, p.meters_right, p.meters_behind, p.meters_ahead};
-#endif
-  }
-  const View& view() const { return view_; }
+  ExampleBackground(const ns::PredictHelper& helper, int panel_px)
+      : rasterizer_(helper.tables(), raster::RasterOptions{}), panel_px_(panel_px) {}
   // Agent frame (m) -> panel pixel.
   viz::Point to_px(geometry::Vec2 local) const {
-    const double sx = panel_px_ / (view_.left_m + view_.right_m);
-    const double sy = panel_px_ / (view_.behind_m + view_.ahead_m);
-    return {(local.x + view_.left_m) * sx, (view_.ahead_m - local.y) * sy};
+    const raster::RasterOptions& v = rasterizer_.params();
+    const double sx = panel_px_ / (v.left_m + v.right_m);
+    const double sy = panel_px_ / (v.behind_m + v.ahead_m);
+    return {(local.x + v.left_m) * sx, (v.ahead_m - local.y) * sy};
   }
-  std::string source() const {
-#ifdef COVERNET_EXPERIMENT_WITH_RASTER
-    return "input rasters (raster::Rasterizer)";
-#else
-    return "map polygons and agent boxes (this build has no raster module)";
-#endif
-  }
-
-  PanelImage render(const data::AgentSample& sample) {
-    PanelImage img{panel_px_, panel_px_, std::vector<std::uint8_t>(static_cast<std::size_t>(panel_px_) * panel_px_ * 3, 0)};
-#ifdef COVERNET_EXPERIMENT_WITH_RASTER
-    const raster::Image r = rasterizer_->render(sample.token());
-    for (int row = 0; row < img.height; ++row) {
-      for (int col = 0; col < img.width; ++col) {
-        const int sr = row * r.rows / img.height, sc = col * r.cols / img.width;
-        for (int k = 0; k < 3; ++k) {
-          img.rgb[(static_cast<std::size_t>(row) * img.width + col) * 3 + k] =
-              r.rgb[(static_cast<std::size_t>(sr) * r.cols + sc) * 3 + k];
-        }
-      }
-    }
-#else
-    draw_map(img, sample);
-#endif
-    return img;
+  raster::Image render(const data::AgentSample& sample) const {
+    return resample_nearest(rasterizer_.render(sample.token()), panel_px_, panel_px_);
   }
 
  private:
-  void draw_map(PanelImage& img, const data::AgentSample& sample) {
-    const geometry::AgentFrame frame(sample.position(), sample.rotation);
-    auto it = maps_.find(sample.map_name);
-    if (it == maps_.end()) {
-      it = maps_.emplace(sample.map_name,
-                         ns::MapExpansion::load(helper_.tables().dataroot(),
-                                                safe_file_stem(sample.map_name, "map name", "report")))
-               .first;
-    }
-    const ns::MapExpansion& map = it->second;
-    const double reach = std::hypot(std::max(view_.left_m, view_.right_m), std::max(view_.ahead_m, view_.behind_m));
-    const ns::Box box = ns::Box::around(sample.position(), reach, reach);
-    auto ring_px = [&](const std::vector<geometry::Vec2>& ring) {
-      std::vector<viz::Point> out;
-      out.reserve(ring.size());
-      for (const auto& p : ring) out.push_back(to_px(frame.to_local(p)));
-      return out;
-    };
-    // The devkit's static layers and colours, in its drawing order.
-    const std::pair<ns::MapLayer, Rgb> layers[] = {{ns::MapLayer::kDrivableArea, {255, 255, 255}},
-                                                   {ns::MapLayer::kPedCrossing, {119, 136, 153}},
-                                                   {ns::MapLayer::kWalkway, {0, 0, 255}}};
-    for (const auto& [layer, color] : layers) {
-      const auto& elements = map.elements(layer);
-      for (std::uint32_t e : map.records_in_box(layer, box, ns::QueryMode::kBoundsOverlap)) {
-        for (std::uint32_t pi : elements[e].polygons) {
-          const ns::MapPolygon& poly = map.polygons()[pi];
-          std::vector<std::vector<viz::Point>> rings{ring_px(poly.exterior)};
-          for (const auto& h : poly.holes) rings.push_back(ring_px(h));
-          fill_rings(img, rings, color);
-        }
-      }
-    }
-    // Agents of the sample as boxes: vehicles yellow, pedestrians orange, the target red.
-    const ns::Tables& t = helper_.tables();
-    const ns::RecordIndex target = helper_.annotation(sample.token());
-    for (ns::RecordIndex a : t.annotations_of_sample(t.sample_annotation[target].sample)) {
-      const auto& ann = t.sample_annotation[a];
-      const std::string& category = t.category_of_annotation(a);
-      Rgb color;
-      if (a == target) {
-        color = {255, 0, 0};
-      } else if (category.rfind("vehicle", 0) == 0) {
-        color = {255, 255, 0};
-      } else if (category.rfind("human.pedestrian", 0) == 0) {
-        color = {255, 153, 0};
-      } else {
-        continue;
-      }
-      const geometry::Vec2 c{ann.translation[0], ann.translation[1]};
-      if ((c - sample.position()).norm() > reach + 10.0) continue;
-      const double yaw = geometry::quaternion_yaw(geometry::Quaternion::from_wxyz(ann.rotation));
-      const geometry::Vec2 f{std::cos(yaw), std::sin(yaw)}, l{-std::sin(yaw), std::cos(yaw)};
-      const double hl = 0.5 * ann.size_m[1], hw = 0.5 * ann.size_m[0];
-      std::vector<geometry::Vec2> corners = {c + hl * f + hw * l, c + hl * f - hw * l, c - hl * f - hw * l,
-                                             c - hl * f + hw * l};
-      fill_rings(img, {ring_px(corners)}, color);
-    }
-  }
-
-  const ns::PredictHelper& helper_;
+  raster::Rasterizer rasterizer_;
   int panel_px_;
-  View view_;
-  std::map<std::string, ns::MapExpansion> maps_;
-#ifdef COVERNET_EXPERIMENT_WITH_RASTER
-  std::unique_ptr<raster::Rasterizer> rasterizer_;
-#endif
 };
 
 // Copies an image onto the canvas as runs of equal colour (one rectangle per run).
-void blit(viz::Canvas& canvas, const PanelImage& img, double left_px, double top_px) {
-  for (int row = 0; row < img.height; ++row) {
+void blit(viz::Canvas& canvas, const raster::Image& img, double left_px, double top_px) {
+  for (int row = 0; row < img.rows; ++row) {
     int col = 0;
-    while (col < img.width) {
-      const std::uint8_t* p = &img.rgb[(static_cast<std::size_t>(row) * img.width + col) * 3];
+    while (col < img.cols) {
+      const std::uint8_t* p = &img.rgb[(static_cast<std::size_t>(row) * img.cols + col) * 3];
       int end = col + 1;
-      while (end < img.width && std::equal(p, p + 3, &img.rgb[(static_cast<std::size_t>(row) * img.width + end) * 3])) {
+      while (end < img.cols && std::equal(p, p + 3, &img.rgb[(static_cast<std::size_t>(row) * img.cols + end) * 3])) {
         ++end;
       }
       // Washed out (45% of the image over light grey) so that the drawn modes stand out
@@ -313,7 +181,7 @@ bool write_examples(const ReportInput& in, const std::vector<const json*>& model
     }
     by_model.push_back(std::move(m));
   }
-  std::vector<std::pair<double, std::string>> candidates;  // (|final lateral offset|, token)
+  std::vector<std::pair<double, std::string>> candidates;
   for (const auto& [token, p] : by_model.front()) {
     bool everywhere = true;
     for (const auto& m : by_model) everywhere = everywhere && m.count(token);
@@ -322,20 +190,8 @@ bool write_examples(const ReportInput& in, const std::vector<const json*>& model
     if (s.future_agent.empty()) continue;
     candidates.push_back({std::abs(s.future_agent.back().x), token});
   }
-  if (candidates.empty()) return false;
-  // Turning agents are the interesting ones (a straight road is easy for everyone):
-  // examples from the top 60% by lateral offset, evenly spread, deterministic.
-  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first > b.first : a.second < b.second;
-  });
-  std::vector<std::string> tokens;
-  const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(ev.examples), candidates.size());
-  for (std::size_t i = 0; i < n; ++i) {
-    const double q = 0.02 + 0.6 * static_cast<double>(i) / static_cast<double>(std::max<std::size_t>(n, 1));
-    std::size_t at = static_cast<std::size_t>(q * static_cast<double>(candidates.size()));
-    at = std::min(at, candidates.size() - 1);
-    if (std::find(tokens.begin(), tokens.end(), candidates[at].second) == tokens.end()) tokens.push_back(candidates[at].second);
-  }
+  const std::vector<std::string> tokens = example_tokens(std::move(candidates), ev.examples);
+  if (tokens.empty()) return false;
   constexpr int kPanel = 250, kGap = 12, kTitle = 22, kTop = 34;
   const int cols = static_cast<int>(models.size()), rows = static_cast<int>(tokens.size());
   viz::Canvas canvas(std::max(600, kGap + cols * (kPanel + kGap)), kTop + rows * (kPanel + kTitle + kGap) + 22);
@@ -345,7 +201,7 @@ bool write_examples(const ReportInput& in, const std::vector<const json*>& model
   for (int r = 0; r < rows; ++r) {
     const data::AgentSample s = in.helper->agent_sample(tokens[r]);
     const geometry::AgentFrame frame(s.position(), s.rotation);
-    const PanelImage img = background.render(s);
+    const raster::Image img = background.render(s);
     for (int c = 0; c < cols; ++c) {
       const double left = kGap + c * (kPanel + kGap);
       const double top = kTop + r * (kPanel + kTitle + kGap) + kTitle;
@@ -365,21 +221,21 @@ bool write_examples(const ReportInput& in, const std::vector<const json*>& model
         for (const auto& q : p.modes[order[k]]) line.push_back(px(q));
         const double alpha = 1.0 - 0.15 * static_cast<double>(k);
         clipped_polyline(canvas, line, left, top, left + kPanel, top + kPanel,
-                         {{0.75, 0.0, 0.75, alpha}, k == 0 ? 3.2 : 1.8, false});
+                         {{0.75, 0.0, 0.75, alpha}, k == 0 ? 3.2 : 1.8, /*dashed=*/false});
       }
       std::vector<viz::Point> gt{px(s.position())};
       for (const auto& q : s.future_global) gt.push_back(px(q));
-      clipped_polyline(canvas, gt, left, top, left + kPanel, top + kPanel, {{0.0, 0.0, 0.0, 1.0}, 2.2, true});
+      clipped_polyline(canvas, gt, left, top, left + kPanel, top + kPanel, {{0.0, 0.0, 0.0, 1.0}, 2.2, /*dashed=*/true});
       std::vector<viz::Point> inside;
       for (std::size_t i = 1; i < gt.size(); ++i) {
         if (gt[i].x >= left && gt[i].x <= left + kPanel && gt[i].y >= top && gt[i].y <= top + kPanel) inside.push_back(gt[i]);
       }
       canvas.points(inside, {0.0, 0.0, 0.0, 1.0}, 2.4);
-      canvas.rectangle_outline({left, top}, kPanel, kPanel, {viz::colors::kGrey, 1.0, false});
+      canvas.rectangle_outline({left, top}, kPanel, kPanel, {viz::colors::kGrey, 1.0, /*dashed=*/false});
     }
   }
   canvas.text({kGap, static_cast<double>(canvas.height() - 6)},
-              "Background: " + background.source() + "; agent frame, heading up, 50 m x 50 m.",
+              "Background: input rasters (raster::Rasterizer); agent frame, heading up, 50 m x 50 m.",
               viz::colors::kGrey, 11);
   canvas.save_png(out);
   return true;
@@ -392,9 +248,9 @@ bool write_curve(const json& curve, const fs::path& out) {
   const auto eps = curve.at("epsilon").get<std::vector<double>>();
   auto as_doubles = [&](const char* key) { return curve.at(key).get<std::vector<double>>(); };
   std::vector<viz::LineSeries> series = {
-      {"fixed", eps, as_doubles("fixed"), std::nullopt, true, false},
-      {"hybrid (dynamic + fixed)", eps, as_doubles("hybrid"), std::nullopt, true, false},
-      {"  of which dynamic", eps, as_doubles("hybrid_dynamic"), std::nullopt, true, true}};
+      {"fixed", eps, as_doubles("fixed"), std::nullopt, /*markers=*/true, /*dashed=*/false},
+      {"hybrid (dynamic + fixed)", eps, as_doubles("hybrid"), std::nullopt, /*markers=*/true, /*dashed=*/false},
+      {"  of which dynamic", eps, as_doubles("hybrid_dynamic"), std::nullopt, /*markers=*/true, /*dashed=*/true}};
   viz::LinePlotOptions o;
   o.title = "Trajectories needed for 100% coverage of " + std::to_string(curve.at("n_candidates").get<std::size_t>()) +
             " train futures (Fig. 5)";
@@ -410,7 +266,7 @@ bool write_hit_rate(const std::vector<json>& rows, double d, const fs::path& out
     const auto hits = row.at("hit_rate_by_k").get<std::vector<double>>();
     std::vector<double> k(hits.size());
     for (std::size_t i = 0; i < k.size(); ++i) k[i] = static_cast<double>(i + 1);
-    series.push_back({row.at("label").get<std::string>(), k, hits, std::nullopt, true, false});
+    series.push_back({row.at("label").get<std::string>(), k, hits, std::nullopt, /*markers=*/true, /*dashed=*/false});
   }
   if (series.empty()) return false;
   viz::LinePlotOptions o;
@@ -437,7 +293,7 @@ std::vector<std::pair<std::string, std::string>> write_set_pictures(const Report
       o.title = name + ": " + std::to_string(set.size()) + " trajectories (eps " +
                 format_number(s.at("epsilon_m").get<double>()) + " m)";
       const std::string rel = "figures/set_" + name + ".png";
-      viz::draw_trajectory_sets({{&set, "", std::nullopt, 1.0, 0.7, false}}, o).save_png(in.run_dir / rel);
+      viz::draw_trajectory_sets({{&set, "", std::nullopt, 1.0, 0.7, /*end_points=*/false}}, o).save_png(in.run_dir / rel);
       out.push_back({rel, o.title});
     } else {
       const trajset::DynamicSet set = trajset::read_dynamic_set(file);
@@ -448,8 +304,11 @@ std::vector<std::pair<std::string, std::string>> write_set_pictures(const Report
         for (std::size_t i = 0; i < fix.size(); ++i) fix[i] = dyn.size() + i;
         const trajset::TrajectorySet dyn_part = all.subset(dyn), fix_part = all.subset(fix);
         std::vector<viz::TrajectoryGroup> groups;
-        if (!dyn.empty()) groups.push_back({&dyn_part, "dynamic (" + std::to_string(dyn.size()) + ")", viz::colors::kBlue, 1.0, 0.6, false});
-        if (!fix.empty()) groups.push_back({&fix_part, "fixed (" + std::to_string(fix.size()) + ")", viz::colors::kOrange, 1.0, 0.6, false});
+        auto group = [](const trajset::TrajectorySet* part, const std::string& label, viz::Color color) {
+          return viz::TrajectoryGroup{part, label, color, 1.0, 0.6, /*end_points=*/false};
+        };
+        if (!dyn.empty()) groups.push_back(group(&dyn_part, "dynamic (" + std::to_string(dyn.size()) + ")", viz::colors::kBlue));
+        if (!fix.empty()) groups.push_back(group(&fix_part, "fixed (" + std::to_string(fix.size()) + ")", viz::colors::kOrange));
         if (groups.empty()) continue;
         o.title = name + " at " + format_number(v) + " m/s: " + std::to_string(set.size()) + " trajectories";
         const std::string rel = "figures/set_" + name + "_" + format_number(v) + "mps.png";
@@ -462,12 +321,14 @@ std::vector<std::pair<std::string, std::string>> write_set_pictures(const Report
   return out;
 }
 
-std::string sets_markdown(const std::vector<json>& sets, const std::vector<double>& coverage_eps) {
+}  // namespace
+
+std::string sets_markdown(const std::vector<json>& sets, const std::vector<double>& coverage_epsilons_m) {
   std::ostringstream md;
   md << "| set | kind | epsilon (m) | size |";
-  for (double e : coverage_eps) md << " val coverage @" << format_number(e) << " m |";
+  for (double e : coverage_epsilons_m) md << " val coverage @" << format_number(e) << " m |";
   md << "\n|---|---|---|---|";
-  for (std::size_t i = 0; i < coverage_eps.size(); ++i) md << "---|";
+  for (std::size_t i = 0; i < coverage_epsilons_m.size(); ++i) md << "---|";
   md << "\n";
   for (const json& s : sets) {
     char eps[32];
@@ -488,7 +349,41 @@ std::string sets_markdown(const std::vector<json>& sets, const std::vector<doubl
   return md.str();
 }
 
-}  // namespace
+std::vector<const json*> example_rows(const EvaluationConfig& evaluation, const std::vector<json>& rows) {
+  std::vector<const json*> out;
+  if (!evaluation.example_models.empty()) {
+    for (const std::string& n : evaluation.example_models) {
+      for (const json& row : rows) {
+        if (row.at("model") == n) out.push_back(&row);
+      }
+    }
+    return out;
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const json& row : rows) {
+      const std::string kind = row.at("kind");
+      const bool learned = kind == "covernet" || kind == "mtp" || kind == "multipath";
+      if ((pass == 0) == learned && out.size() < 4) out.push_back(&row);
+    }
+  }
+  std::stable_sort(out.begin(), out.end(), [&](const json* a, const json* b) { return a < b; });  // config order
+  return out;
+}
+
+std::vector<std::string> example_tokens(std::vector<std::pair<double, std::string>> candidates, int count) {
+  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  std::vector<std::string> tokens;
+  const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(std::max(count, 0)), candidates.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const double q = 0.02 + 0.6 * static_cast<double>(i) / static_cast<double>(std::max<std::size_t>(n, 1));
+    std::size_t at = static_cast<std::size_t>(q * static_cast<double>(candidates.size()));
+    at = std::min(at, candidates.size() - 1);
+    if (std::find(tokens.begin(), tokens.end(), candidates[at].second) == tokens.end()) tokens.push_back(candidates[at].second);
+  }
+  return tokens;
+}
 
 std::string markdown_table(const std::vector<json>& rows, double hit_distance_m) {
   const auto columns = table_columns(hit_distance_m);
@@ -520,27 +415,7 @@ std::vector<std::string> write_report(const ReportInput& in) {
   if (write_hit_rate(in.rows, d, figures / "hit_rate_vs_k.png")) {
     figure_list.push_back({"figures/hit_rate_vs_k.png", "Fig. 6: HitRate_{k," + format_number(d) + "m} versus k"});
   }
-  // Fig. 4 columns: the configured example models, or up to four evaluated ones
-  // (learned models first).
-  std::vector<const json*> example_models;
-  if (!config.evaluation.example_models.empty()) {
-    for (const std::string& n : config.evaluation.example_models) {
-      for (const json& row : in.rows) {
-        if (row.at("model") == n) example_models.push_back(&row);
-      }
-    }
-  } else {
-    for (int pass = 0; pass < 2; ++pass) {
-      for (const json& row : in.rows) {
-        const std::string kind = row.at("kind");
-        const bool learned = kind == "covernet" || kind == "mtp" || kind == "multipath";
-        if ((pass == 0) == learned && example_models.size() < 4) example_models.push_back(&row);
-      }
-    }
-    std::stable_sort(example_models.begin(), example_models.end(),
-                     [&](const json* a, const json* b) { return a < b; });  // rows are in config order
-  }
-  if (write_examples(in, example_models, figures / "examples.png")) {
+  if (write_examples(in, example_rows(config.evaluation, in.rows), figures / "examples.png")) {
     figure_list.push_back({"figures/examples.png", "Fig. 4: example predictions of several models on the same inputs"});
   }
   const auto set_pictures = write_set_pictures(in, figures);
@@ -554,7 +429,7 @@ std::vector<std::string> write_report(const ReportInput& in) {
   std::ostringstream md;
   md << "# " << config.name << ": results\n\n"
      << "Config `" << config.source << "`; " << in.rows.size() << " model(s) evaluated on the "
-     << config.data.val_split << " split (" << config.data.source << " data). Metrics as in the paper (§4.4): "
+     << config.data.val_split << " split (" << covernet::config::name(config.data.source) << " data). Metrics as in the paper (§4.4): "
      << "minADE_k over the k most probable modes, FDE of the most probable mode, HitRate_{5," << format_number(d)
      << "m} (some top-5 mode within " << format_number(d) << " m at every point), plus the devkit's MissRateTopK_2 at "
      << "k = 5 and OffRoadRate.\n\n"
@@ -593,7 +468,7 @@ std::vector<std::string> write_report(const ReportInput& in) {
           ".plots{display:flex;flex-wrap:wrap;gap:16px}.plots figure{width:560px;margin:0}</style></head><body>\n";
   html << "<h1>" << html_escape(config.name) << ": CoverNet study</h1>\n<p>Config <code>" << html_escape(config.source)
        << "</code>, evaluation on the <b>" << html_escape(config.data.val_split) << "</b> split of the "
-       << html_escape(config.data.source) << " data. Table 1 columns of the paper plus the devkit's MissRate and "
+       << html_escape(std::string(covernet::config::name(config.data.source))) << " data. Table 1 columns of the paper plus the devkit's MissRate and "
        << "OffRoadRate. Also as <a href=\"results.md\">results.md</a> and <a href=\"results.json\">results.json</a>.</p>\n";
   html << "<h2>Table 1</h2>\n<table><tr>";
   for (const Column& c : table_columns(d)) html << "<th>" << html_escape(c.title) << "</th>";

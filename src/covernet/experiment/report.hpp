@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -43,7 +44,24 @@ std::vector<Column> table_columns(double hit_distance_m);
 // Writes everything above; returns the files written, relative to RUN_DIR.
 std::vector<std::string> write_report(const ReportInput& input);
 
-// results.md's table (GitHub markdown), for tests and the README.
+// results.md's table (GitHub markdown), for tests and the README. Cells: strings as they
+// are, integers in full, rates (HitRate*, MissRate*, OffRoadRate) with 3 decimals, other
+// numbers with 2, a missing or null value as "–".
 std::string markdown_table(const std::vector<nlohmann::json>& rows, double hit_distance_m);
+
+// results.md's trajectory-set table: one row per set summary (name, kind, epsilon_m as
+// %.3g, k, "(k_dynamic dynamic)" for hybrids, then val_coverage[i].covered as a
+// percentage with 1 decimal, one column per coverage epsilon).
+std::string sets_markdown(const std::vector<nlohmann::json>& sets, const std::vector<double>& coverage_epsilons_m);
+
+// Fig. 4's columns: the rows of evaluation.example_models in that order; without them,
+// up to four rows, learned models (covernet, mtp, multipath) first, shown in row order.
+std::vector<const nlohmann::json*> example_rows(const EvaluationConfig& evaluation,
+                                                const std::vector<nlohmann::json>& rows);
+
+// Fig. 4's agents from (|final lateral offset| (m), token) candidates: `count` of them
+// (fewer when candidates are few or picks repeat) from the top 60% by offset, evenly
+// spread from the 2nd percentile, largest offset first, ties by token.
+std::vector<std::string> example_tokens(std::vector<std::pair<double, std::string>> candidates, int count);
 
 }  // namespace covernet::experiment

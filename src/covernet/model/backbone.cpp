@@ -44,10 +44,6 @@ std::string shape_of(const torch::Tensor& t) {
 
 }  // namespace
 
-const std::vector<std::string>& backbone_names() {
-  static const std::vector<std::string> kNames = {"resnet18", "resnet34", "resnet50", "tiny"};
-  return kNames;
-}
 
 BasicBlockImpl::BasicBlockImpl(std::int64_t in_planes, std::int64_t planes, std::int64_t stride)
     : conv1(conv(in_planes, planes, 3, stride, 1)),
@@ -160,6 +156,10 @@ std::shared_ptr<BackboneImpl> make_backbone(const std::string& name) {
   if (name == "tiny") return std::make_shared<TinyBackboneImpl>();
   if (name == "resnet18" || name == "resnet34" || name == "resnet50") return std::make_shared<ResNetImpl>(name);
   throw std::invalid_argument("unknown backbone '" + name + "' (resnet18, resnet34, resnet50, tiny)");
+}
+
+std::shared_ptr<BackboneImpl> make_backbone(config::Backbone backbone) {
+  return make_backbone(std::string(config::name(backbone)));
 }
 
 void load_state_dict(torch::nn::Module& module, const std::filesystem::path& path) {

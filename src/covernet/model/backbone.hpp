@@ -21,10 +21,10 @@
 
 #include <torch/torch.h>
 
+#include "covernet/config/kinds.hpp"
+
 namespace covernet::model {
 
-// The names make_backbone accepts.
-const std::vector<std::string>& backbone_names();  // resnet18, resnet34, resnet50, tiny
 
 class BackboneImpl : public torch::nn::Module {
  public:
@@ -91,6 +91,7 @@ class TinyBackboneImpl : public BackboneImpl {
 
 // A backbone by name; std::invalid_argument for an unknown name.
 std::shared_ptr<BackboneImpl> make_backbone(const std::string& name);
+std::shared_ptr<BackboneImpl> make_backbone(config::Backbone backbone);
 
 // Loads a state dict into `module` (a backbone): a file written by Python's
 // `torch.save(model.state_dict(), path)` (the zip format of torch >= 1.6, e.g.

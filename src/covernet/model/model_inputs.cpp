@@ -186,28 +186,16 @@ torch::Tensor ModelTrajectorySet::for_batch(const torch::Tensor& state, const to
     }
   }
   if (!missing.empty()) {
-    // One table of knot trajectories for all missing speeds (integrated in parallel), then
-    // the interpolation of DynamicSet::materialise, value for value.
-    const trajset::DynamicSet& set = *dynamic_;
-    const trajset::ProfileTable table(set.model, set.profiles, missing);
-    const auto t_count = static_cast<std::size_t>(horizon_);
-    const std::size_t n_profiles = std::min(set.profiles.size(), static_cast<std::size_t>(size_));
-    const std::size_t n_fixed = static_cast<std::size_t>(size_) - n_profiles;
-    std::vector<float> planar(2 * t_count);
+    // All missing speeds at once: trajset integrates each profile once per knot they need.
+    const std::vector<float> all = dynamic_->materialise_many(missing);
+    const std::size_t per_set = dynamic_->size() * 2 * static_cast<std::size_t>(horizon_);
     std::vector<std::pair<std::uint32_t, torch::Tensor>> made;
-    for (const float v : missing) {
-      torch::Tensor t = torch::empty({size_, horizon_, 2}, torch::kFloat32);
-      float* xy = t.data_ptr<float>();
-      const trajset::SpeedKnot k = trajset::speed_knot(v, set.model.speed_knots_per_octave);
-      for (std::size_t p = 0; p < n_profiles; ++p) {
-        trajset::interpolate(table.knot_trajectory(p, k.knot), table.knot_trajectory(p, k.knot + 1), k.weight,
-                             planar.data(), 2 * t_count);
-        for (std::size_t i = 0; i < t_count; ++i) {
-          xy[(p * t_count + i) * 2] = planar[i];
-          xy[(p * t_count + i) * 2 + 1] = planar[t_count + i];
-        }
-      }
-      std::copy_n(set.fixed.data(), n_fixed * 2 * t_count, xy + n_profiles * 2 * t_count);
+    for (std::size_t m = 0; m < missing.size(); ++m) {
+      const float v = missing[m];
+      // The first size_ elements of the set (profiles first, then the fixed part).
+      torch::Tensor t = torch::from_blob(const_cast<float*>(all.data() + m * per_set), {size_, horizon_, 2},
+                                         torch::kFloat32)
+                            .clone();
       if (!torch::isfinite(t).all().item<bool>()) {
         throw InputError("dynamic trajectory set: non-finite trajectory at speed " + std::to_string(v) + " m/s");
       }

@@ -13,13 +13,7 @@ namespace covernet::model {
 
 namespace {
 
-bool is_json(const std::filesystem::path& p) {
-  std::string e = p.extension().string();
-  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return e == ".json";
-}
-
-trajset::Metric metric_of(const ModelConfig& c) { return *trajset::parse_metric(c.matching); }
+trajset::Metric metric_of(const ModelConfig& c) { return c.matching; }
 
 std::string sizes_of(const torch::Tensor& t) {
   std::ostringstream os;
@@ -28,113 +22,6 @@ std::string sizes_of(const torch::Tensor& t) {
 }
 
 }  // namespace
-
-// ---------------------------------------------------------------- config
-
-std::string ModelConfig::validate() const {
-  auto one_of = [](const std::string& v, std::initializer_list<const char*> names) {
-    return std::any_of(names.begin(), names.end(), [&](const char* n) { return v == n; });
-  };
-  if (!one_of(kind, {"covernet", "mtp", "multipath"})) return "kind: '" + kind + "' is not covernet, mtp or multipath";
-  const auto& names = backbone_names();
-  if (std::find(names.begin(), names.end(), backbone) == names.end()) {
-    return "backbone: '" + backbone + "' is not resnet18, resnet34, resnet50 or tiny";
-  }
-  if (input_rows < 8 || input_rows > 4096 || input_cols < 8 || input_cols > 4096) {
-    return "input_rows/input_cols: " + std::to_string(input_rows) + " x " + std::to_string(input_cols) +
-           " is outside 8 .. 4096";
-  }
-  if (!trajset::parse_metric(matching)) return "matching: '" + matching + "' is not mean, max or rms";
-  if (horizon_points < 1 || horizon_points > 1000) return "horizon_points: " + std::to_string(horizon_points) + " is outside 1 .. 1000";
-  if (!std::isfinite(regression_weight) || regression_weight < 0.0) {
-    return "regression_weight: " + std::to_string(regression_weight) + " is not a finite value >= 0";
-  }
-  if (!(mtp_angle_threshold_deg >= 0.0 && mtp_angle_threshold_deg <= 180.0)) {
-    return "mtp_angle_threshold_deg: " + std::to_string(mtp_angle_threshold_deg) + " is outside 0 .. 180";
-  }
-  if (num_modes < 0 || num_modes > 100000) return "num_modes: " + std::to_string(num_modes) + " is outside 0 .. 100000";
-  if (kind == "mtp") {
-    if (num_modes < 1) return "num_modes: mtp needs at least 1 mode (1, 3, 16 or 64 in the paper)";
-    if (!trajectory_set.empty()) return "trajectory_set: mtp takes no trajectory set";
-    if (dynamic_anchors) return "dynamic_anchors: is for multipath only";
-  } else {
-    if (trajectory_set.empty()) return "trajectory_set: " + kind + " needs a set (.npy, .pkl or dynamic/hybrid .json)";
-    if (kind == "covernet" && dynamic_anchors) {
-      return "dynamic_anchors: is for multipath; a CoverNet set is dynamic when trajectory_set is a .json file";
-    }
-    if (kind == "multipath" && dynamic_anchors != is_json(trajectory_set)) {
-      return dynamic_anchors ? "dynamic_anchors: true needs a dynamic set .json as trajectory_set"
-                             : "trajectory_set: a .json (dynamic set) needs dynamic_anchors: true";
-    }
-  }
-  return {};
-}
-
-ModelConfig parse_model_config(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object()) {
-    throw InputError(located(where, "the model config must be a JSON object, got " + io::json_excerpt(j)));
-  }
-  ModelConfig c;
-  auto field = [&](const std::string& key) { return where.empty() ? key : where + "." + key; };
-  for (const auto& [key, value] : j.items()) {
-    auto need = [&](bool ok, const char* type) {
-      if (!ok) {
-        throw InputError(located(field(key), std::string("expected ") + type + ", got " + io::json_excerpt(value)));
-      }
-    };
-    auto get_int = [&]() {
-      need(value.is_number_integer(), "an integer");
-      need(!value.is_number_unsigned() || value.get<std::uint64_t>() <= 1000000, "an integer in -1e6 .. 1e6");
-      const auto v = value.get<std::int64_t>();
-      need(v >= -1000000 && v <= 1000000, "an integer in -1e6 .. 1e6");
-      return static_cast<int>(v);
-    };
-    auto get_number = [&]() {
-      need(value.is_number(), "a number");
-      return value.get<double>();
-    };
-    auto get_string = [&]() {
-      need(value.is_string(), "a string");
-      return value.get<std::string>();
-    };
-    if (key == "kind") c.kind = get_string();
-    else if (key == "backbone") c.backbone = get_string();
-    else if (key == "backbone_weights") c.backbone_weights = get_string();
-    else if (key == "input_rows") c.input_rows = get_int();
-    else if (key == "input_cols") c.input_cols = get_int();
-    else if (key == "trajectory_set") c.trajectory_set = get_string();
-    else if (key == "matching") c.matching = get_string();
-    else if (key == "num_modes") c.num_modes = get_int();
-    else if (key == "dynamic_anchors") {
-      need(value.is_boolean(), "true or false");
-      c.dynamic_anchors = value.get<bool>();
-    } else if (key == "regression_weight") c.regression_weight = get_number();
-    else if (key == "mtp_angle_threshold_deg") c.mtp_angle_threshold_deg = get_number();
-    else if (key == "horizon_points") c.horizon_points = get_int();
-    else {
-      throw InputError(located(field(key), "unknown key (known: kind, backbone, backbone_weights, input_rows, "
-                                           "input_cols, trajectory_set, matching, num_modes, dynamic_anchors, "
-                                           "regression_weight, mtp_angle_threshold_deg, horizon_points)"));
-    }
-  }
-  if (const std::string problem = c.validate(); !problem.empty()) throw InputError(located(where, problem));
-  return c;
-}
-
-nlohmann::json to_json(const ModelConfig& c) {
-  return {{"kind", c.kind},
-          {"backbone", c.backbone},
-          {"backbone_weights", c.backbone_weights.string()},
-          {"input_rows", c.input_rows},
-          {"input_cols", c.input_cols},
-          {"trajectory_set", c.trajectory_set.string()},
-          {"matching", c.matching},
-          {"num_modes", c.num_modes},
-          {"dynamic_anchors", c.dynamic_anchors},
-          {"regression_weight", c.regression_weight},
-          {"mtp_angle_threshold_deg", c.mtp_angle_threshold_deg},
-          {"horizon_points", c.horizon_points}};
-}
 
 // ---------------------------------------------------------------- trunk
 
@@ -243,19 +130,19 @@ torch::Tensor MultiPathImpl::loss(const ModelOutput& output, const torch::Tensor
 
 std::shared_ptr<TrajectoryModelImpl> make_model_with_set(const ModelConfig& config, ModelTrajectorySet set) {
   if (const std::string problem = config.validate(); !problem.empty()) throw InputError("model config: " + problem);
-  if (config.kind == "mtp") return std::make_shared<MtpImpl>(config);
+  if (config.kind == ModelKind::kMtp) return std::make_shared<MtpImpl>(config);
   if (config.num_modes > 0 && set.size() < config.num_modes) {
     throw InputError("model config: num_modes " + std::to_string(config.num_modes) + " but the set holds " +
                      std::to_string(set.size()));
   }
   if (config.num_modes > 0 && set.size() > config.num_modes) set = set.prefix(config.num_modes);
-  if (config.kind == "covernet") return std::make_shared<CoverNetImpl>(config, std::move(set));
+  if (config.kind == ModelKind::kCoverNet) return std::make_shared<CoverNetImpl>(config, std::move(set));
   return std::make_shared<MultiPathImpl>(config, std::move(set));
 }
 
 std::shared_ptr<TrajectoryModelImpl> make_model(const ModelConfig& config) {
   if (const std::string problem = config.validate(); !problem.empty()) throw InputError("model config: " + problem);
-  if (config.kind == "mtp") return std::make_shared<MtpImpl>(config);
+  if (config.kind == ModelKind::kMtp) return std::make_shared<MtpImpl>(config);
   return make_model_with_set(config, ModelTrajectorySet::load(config.trajectory_set,
                                                      static_cast<std::size_t>(config.horizon_points),
                                                      static_cast<std::size_t>(config.num_modes)));

@@ -9,34 +9,17 @@
 #include <memory>
 #include <string>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+
+#include "covernet/config/model_config.hpp"
 
 namespace covernet::model {
 
-// What a model is, as read from the "model" object of a training config.
-struct ModelConfig {
-  std::string kind = "covernet";     // "covernet" | "mtp" | "multipath"
-  std::string backbone = "resnet18"; // "resnet18" | "resnet34" | "resnet50" (| small test nets)
-  std::filesystem::path backbone_weights;  // optional ImageNet weights the user supplies
-  int input_rows = 500, input_cols = 500;  // raster size the model is built for
-  // covernet: the set (fixed .npy/.pkl, or dynamic/hybrid set JSON); multipath: anchors.
-  std::filesystem::path trajectory_set;
-  std::string matching = "mean";  // closest element by "mean" | "max" | "rms" point-wise L2
-  int num_modes = 0;              // mtp: 1, 3, 16, 64; multipath: number of anchors
-  bool dynamic_anchors = false;   // multipath with a dynamic set expanded at the agent's state
-  double regression_weight = 1.0; // alpha of MTP / MultiPath
-  double mtp_angle_threshold_deg = 5.0;
-  int horizon_points = 12;
-
-  // Empty when valid, else what is wrong, naming the field and its value.
-  std::string validate() const;
-};
-
-// Strict: unknown keys, wrong types and invalid values are InputErrors naming
-// `where`.field. Missing keys keep the defaults above. Paths are taken as written.
-ModelConfig parse_model_config(const nlohmann::json& j, const std::string& where);
-nlohmann::json to_json(const ModelConfig& config);
+// What a model is: config/model_config.hpp (torch-free, so configs validate in any build).
+using config::ModelConfig;
+using config::ModelKind;
+using config::parse_model_config;
+using config::to_json;
 
 // One batch: images [B,3,rows,cols] float32 in [0,1]; state [B,S] float32 (speed,
 // acceleration, yaw rate and their validity flags: data::model_input_kinematics).

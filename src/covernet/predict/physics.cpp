@@ -37,18 +37,23 @@ Prediction single_mode(const data::AgentSample& s, Trajectory path) {
 
 }  // namespace
 
-void PhysicsOptions::validate() const {
-  if (!(frequency_hz > 0)) {
-    throw InputError("PhysicsOptions.frequency_hz = " + std::to_string(frequency_hz) +
-                     ": must be positive");
-  }
+std::string PhysicsOptions::validate() const {
+  if (!(frequency_hz > 0)) return "frequency_hz = " + std::to_string(frequency_hz) + ": must be positive";
   if (!(seconds_ahead > 0.0) || !std::isfinite(seconds_ahead) || std::fmod(seconds_ahead, 0.5) != 0.0) {
     std::ostringstream os;
-    os << "PhysicsOptions.seconds_ahead = " << seconds_ahead
-       << ": must be a positive multiple of 0.5 s (as the devkit's baselines require)";
-    throw InputError(os.str());
+    os << "seconds_ahead = " << seconds_ahead << ": must be a positive multiple of 0.5 s (as the devkit's baselines require)";
+    return os.str();
   }
+  return "";
 }
+
+namespace {
+
+void check(const PhysicsOptions& o) {
+  if (const std::string problem = o.validate(); !problem.empty()) throw InputError("PhysicsOptions." + problem);
+}
+
+}  // namespace
 
 std::size_t PhysicsOptions::timesteps() const { return future_times(*this).size(); }
 
@@ -69,14 +74,14 @@ Kinematics kinematics_from_sample(const data::AgentSample& s) {
 }
 
 Trajectory constant_velocity_heading(const Kinematics& k, const PhysicsOptions& o) {
-  o.validate();
+  check(o);
   Trajectory out;
   for (double t : future_times(o)) out.push_back({k.x_m + t * k.vx_mps, k.y_m + t * k.vy_mps});
   return out;
 }
 
 Trajectory constant_acceleration_heading(const Kinematics& k, const PhysicsOptions& o) {
-  o.validate();
+  check(o);
   Trajectory out;
   for (double t : future_times(o)) {
     const double half_t2 = 0.5 * t * t;
@@ -86,7 +91,7 @@ Trajectory constant_acceleration_heading(const Kinematics& k, const PhysicsOptio
 }
 
 Trajectory constant_speed_yaw_rate(const Kinematics& k, const PhysicsOptions& o) {
-  o.validate();
+  check(o);
   const double dt = 1.0 / o.frequency_hz;
   const double distance_step = dt * k.speed_mps, yaw_step = dt * k.yaw_rate_radps;
   double x = k.x_m, y = k.y_m, yaw = k.yaw_rad;
@@ -102,7 +107,7 @@ Trajectory constant_speed_yaw_rate(const Kinematics& k, const PhysicsOptions& o)
 }
 
 Trajectory constant_magnitude_acceleration_yaw_rate(const Kinematics& k, const PhysicsOptions& o) {
-  o.validate();
+  check(o);
   const double dt = 1.0 / o.frequency_hz;
   const double speed_step = dt * k.acceleration_mps2, yaw_step = dt * k.yaw_rate_radps;
   double x = k.x_m, y = k.y_m, yaw = k.yaw_rad, speed = k.speed_mps;
@@ -119,14 +124,14 @@ Trajectory constant_magnitude_acceleration_yaw_rate(const Kinematics& k, const P
 }
 
 ConstantVelocityHeading::ConstantVelocityHeading(PhysicsOptions options) : options_(options) {
-  options_.validate();
+  check(options_);
 }
 
 Prediction ConstantVelocityHeading::predict(const data::AgentSample& sample) const {
   return single_mode(sample, constant_velocity_heading(kinematics_from_sample(sample), options_));
 }
 
-PhysicsOracle::PhysicsOracle(PhysicsOptions options) : options_(options) { options_.validate(); }
+PhysicsOracle::PhysicsOracle(PhysicsOptions options) : options_(options) { check(options_); }
 
 Prediction PhysicsOracle::predict(const data::AgentSample& sample) const {
   const std::size_t n = options_.timesteps();

@@ -23,8 +23,8 @@ struct PhysicsOptions {
   // Points per second; the devkit's models fix 2 Hz (nuScenes keyframes).
   int frequency_hz = 2;
 
-  // Throws InputError naming the field, its value and the broken constraint.
-  void validate() const;
+  // Empty when usable, else "<field> = <value>: <rule>".
+  std::string validate() const;
   // Points per mode: the length of numpy's arange(dt, seconds + dt, dt).
   std::size_t timesteps() const;
 };

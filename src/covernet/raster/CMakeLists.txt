@@ -1,5 +1,5 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 covernet_library(raster
-  SOURCES rasterizer.cpp colors.cpp polygon_clip.cpp exact_warp.cpp png.cpp
+  SOURCES raster_options.cpp rasterizer.cpp colors.cpp polygon_clip.cpp exact_warp.cpp png.cpp
   DEPS covernet::core covernet::io covernet::geometry covernet::data opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(covernet_raster SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -77,10 +77,10 @@ Rgb fade_color(const Rgb& color, int step, int total_steps, FadeMode mode) {
 }
 
 std::optional<Rgb> default_agent_color(std::string_view name) {
-  if (name.find("vehicle") != std::string_view::npos) return Rgb{255, 255, 0};
-  if (name.find("object") != std::string_view::npos) return Rgb{204, 0, 204};
+  if (name.find("vehicle") != std::string_view::npos) return kVehicleColor;
+  if (name.find("object") != std::string_view::npos) return kObjectColor;
   if (name.find("human") != std::string_view::npos || name.find("animal") != std::string_view::npos) {
-    return Rgb{255, 153, 51};
+    return kHumanColor;
   }
   return std::nullopt;
 }

@@ -11,7 +11,7 @@
 #include <optional>
 #include <string_view>
 
-#include "covernet/raster/rasterizer.hpp"
+#include "covernet/raster/raster_options.hpp"
 
 namespace covernet::raster {
 
@@ -35,11 +35,22 @@ inline constexpr double kLowestFade = 0.4;
 // boxes are paler (towards white), never darker.
 Rgb fade_color(const Rgb& color, int step, int total_steps, FadeMode mode);
 
-// agents.py default_colors: 'vehicle' yellow, 'object' (204, 0, 204), 'human' or
-// 'animal' orange (tested in that order, as substrings); nullopt for anything else (the
-// devkit raises ValueError).
+// The devkit's layer colours, spelled here only. Map layers (static_layers.py
+// StaticLayerRasterizer's default colours, in its drawing order); lanes and lane
+// connectors have no fixed colour: color_by_yaw below.
+inline constexpr Rgb kDrivableAreaColor{255.0, 255.0, 255.0};  // white
+inline constexpr Rgb kPedCrossingColor{119.0, 136.0, 153.0};   // light slate grey
+inline constexpr Rgb kWalkwayColor{0.0, 0.0, 255.0};           // blue
+// Agents (agents.py AgentBoxesWithFadedHistory: the target, then default_colors).
+inline constexpr Rgb kTargetAgentColor{255.0, 0.0, 0.0};  // red
+inline constexpr Rgb kVehicleColor{255.0, 255.0, 0.0};    // yellow
+inline constexpr Rgb kObjectColor{204.0, 0.0, 204.0};     // violet
+inline constexpr Rgb kHumanColor{255.0, 153.0, 51.0};     // orange: pedestrians and animals
+
+// agents.py default_colors: 'vehicle' kVehicleColor, 'object' kObjectColor, 'human' or
+// 'animal' kHumanColor (tested in that order, as substrings); nullopt for anything else
+// (the devkit raises ValueError).
 std::optional<Rgb> default_agent_color(std::string_view category_name);
-inline constexpr Rgb kTargetAgentColor{255.0, 0.0, 0.0};
 
 // static_layers.py color_by_yaw: hue = (angle_diff(agent, lane) + pi) / (2 pi), full
 // saturation and value: lanes along the agent's heading are cyan-blue (hue 0.5), opposite
@@ -53,7 +64,7 @@ double correct_yaw(double yaw_rad);
 
 // The 8-bit value the devkit ends with for an unrotated interior pixel of colour c:
 // numpy's astype('uint8') truncation.
-inline std::array<unsigned char, 3> truncate_to_u8(const Rgb& c) {
+constexpr std::array<unsigned char, 3> truncate_to_u8(const Rgb& c) {
   auto t = [](double v) { return static_cast<unsigned char>(v <= 0.0 ? 0.0 : v >= 255.0 ? 255.0 : v); };
   return {t(c[0]), t(c[1]), t(c[2])};
 }

@@ -17,27 +17,9 @@
 #include <vector>
 
 #include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/raster/raster_options.hpp"
 
 namespace covernet::raster {
-
-// How history fades with age: `kValue` lowers the HSV value (the devkit), `kSaturation`
-// lowers the saturation (the paper's text).
-enum class FadeMode { kValue, kSaturation };
-std::optional<FadeMode> parse_fade_mode(std::string_view text);  // "value" | "saturation"
-std::string_view fade_mode_name(FadeMode mode);
-
-struct RasterParams {
-  double resolution_m = 0.1;  // metres per pixel
-  double meters_ahead = 40.0, meters_behind = 10.0;
-  double meters_left = 25.0, meters_right = 25.0;
-  double history_s = 1.0;  // seconds of faded history (devkit default)
-  FadeMode fade = FadeMode::kSaturation;
-  bool devkit_parity = false;
-
-  int rows() const;  // (ahead + behind) / resolution: 500 at the defaults
-  int cols() const;  // (left + right) / resolution: 500 at the defaults
-  std::string validate() const;  // empty when usable, else what is wrong
-};
 
 // An 8-bit RGB image, row-major, rgb.size() == rows * cols * 3.
 struct Image {
@@ -49,12 +31,12 @@ class Rasterizer {
  public:
   // Maps are read from tables.dataroot()/maps/expansion/<map>.json when first needed
   // and indexed once. `tables` must outlive the rasterizer.
-  Rasterizer(const data::nuscenes::Tables& tables, RasterParams params);
+  Rasterizer(const data::nuscenes::Tables& tables, RasterOptions params);
   ~Rasterizer();
   Rasterizer(Rasterizer&&) noexcept;
   Rasterizer& operator=(Rasterizer&&) noexcept;
 
-  const RasterParams& params() const { return params_; }
+  const RasterOptions& params() const { return params_; }
 
   // The raster of agent token "<instance>_<sample>". Thread-safe. Throws InputError for an
   // unknown token or an unreadable map.
@@ -65,7 +47,7 @@ class Rasterizer {
 
  private:
   struct Impl;
-  RasterParams params_;
+  RasterOptions params_;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -1,3 +1,4 @@
+#include "covernet/core/error.hpp"
 #include "covernet/synth/road_map.hpp"
 
 #include <algorithm>
@@ -147,7 +148,7 @@ std::string MapOptions::validate() const {
 
 RoadMap build_road_map(const MapOptions& options, std::uint64_t seed, std::string name) {
   if (const std::string problem = options.validate(); !problem.empty()) {
-    throw std::invalid_argument("MapOptions: " + problem);
+    throw InputError("MapOptions." + problem);
   }
   Random rng(seed);
   RoadMap map;

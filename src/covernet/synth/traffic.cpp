@@ -1,3 +1,4 @@
+#include "covernet/core/error.hpp"
 #include "covernet/synth/traffic.hpp"
 
 #include <algorithm>
@@ -513,7 +514,7 @@ int TrafficOptions::samples() const { return static_cast<int>(std::lround(scene_
 
 SceneTracks simulate_scene(const RoadMap& map, const TrafficOptions& options, std::uint64_t seed) {
   if (const std::string problem = options.validate(); !problem.empty()) {
-    throw std::invalid_argument("TrafficOptions: " + problem);
+    throw InputError("TrafficOptions." + problem);
   }
   return Simulation(map, options, seed).run();
 }

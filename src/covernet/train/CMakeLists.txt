@@ -4,7 +4,7 @@
 # trainer takes the model factory and the raster source as values, for tests).
 # zlib: the checkpoint's zip entries are checked (CRC-32, inflate) before libtorch reads them.
 find_package(ZLIB REQUIRED)
-set(train_deps ZLIB::ZLIB covernet::predict covernet::eval covernet::data covernet::geometry covernet::io
+set(train_deps ZLIB::ZLIB covernet::config covernet::predict covernet::eval covernet::data covernet::geometry covernet::io
   covernet::core nlohmann_json::nlohmann_json Threads::Threads ${TORCH_LIBRARIES})
 foreach(dep model raster)
   if(TARGET covernet_${dep})
@@ -12,7 +12,7 @@ foreach(dep model raster)
   endif()
 endforeach()
 covernet_library(train
-  SOURCES config.cpp loader.cpp checkpoint.cpp distributed.cpp trainer.cpp predictor.cpp train.cpp
+  SOURCES loader.cpp checkpoint.cpp distributed.cpp trainer.cpp predictor.cpp train.cpp
   DEPS ${train_deps})
 target_include_directories(covernet_train SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
 # libtorch's headers cost ~30 s per translation unit; compile them once per target.

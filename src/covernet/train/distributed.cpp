@@ -1,7 +1,5 @@
 #include "covernet/train/distributed.hpp"
 
-#include <cerrno>
-#include <cstdlib>
 #include <map>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
@@ -11,19 +9,6 @@
 namespace covernet::train {
 
 namespace {
-
-int env_int(const char* name, int fallback, int lo, int hi) {
-  const char* text = std::getenv(name);
-  if (text == nullptr || *text == '\0') return fallback;
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(text, &end, 10);
-  if (errno != 0 || end == text || *end != '\0' || v < lo || v > hi) {
-    throw InputError(std::string("environment variable ") + name + "=\"" + text + "\": expected an integer in [" +
-                     std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  }
-  return static_cast<int>(v);
-}
 
 // Flattens `tensors` into one contiguous buffer and back (one collective per call).
 torch::Tensor flatten(const std::vector<torch::Tensor>& tensors) {
@@ -43,24 +28,6 @@ void unflatten(const torch::Tensor& buffer, const std::vector<torch::Tensor>& te
 }
 
 }  // namespace
-
-DistributedEnv DistributedEnv::from_environment() {
-  DistributedEnv env;
-  env.world_size = env_int("WORLD_SIZE", 1, 1, 1 << 16);
-  env.rank = env_int("RANK", 0, 0, env.world_size - 1);
-  if (env.world_size > 1) {
-    const char* addr = std::getenv("MASTER_ADDR");
-    if (addr == nullptr || *addr == '\0') {
-      throw InputError("WORLD_SIZE=" + std::to_string(env.world_size) + " but MASTER_ADDR is not set");
-    }
-    if (std::getenv("MASTER_PORT") == nullptr) {
-      throw InputError("WORLD_SIZE=" + std::to_string(env.world_size) + " but MASTER_PORT is not set");
-    }
-    env.master_addr = addr;
-    env.master_port = env_int("MASTER_PORT", 29500, 1, 65535);
-  }
-  return env;
-}
 
 struct Communicator::Impl {
   c10::intrusive_ptr<c10d::Store> store;

@@ -10,18 +10,11 @@
 
 #include <torch/torch.h>
 
+#include "covernet/config/distributed_env.hpp"
+
 namespace covernet::train {
 
-struct DistributedEnv {
-  int rank = 0, world_size = 1;
-  std::string master_addr = "127.0.0.1";
-  int master_port = 29500;  // torchrun's default
-  bool is_main() const { return rank == 0; }
-  // From RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT; absent WORLD_SIZE (or 1) is a single
-  // process. InputError naming the variable for a malformed or out-of-range value, or
-  // WORLD_SIZE > 1 without MASTER_ADDR / MASTER_PORT.
-  static DistributedEnv from_environment();
-};
+using config::DistributedEnv;  // config/distributed_env.hpp: the CLI reads it from the environment
 
 // The collectives the trainer needs. With world_size 1 every call is a no-op.
 class Communicator {

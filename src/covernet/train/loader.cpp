@@ -203,35 +203,4 @@ std::vector<std::vector<std::size_t>> epoch_batches(std::size_t n, int batch_siz
   return batches;
 }
 
-SplitSamples load_split_samples(const data::nuscenes::Tables& tables, const std::string& split,
-                                int horizon_points, std::size_t max_samples) {
-  namespace ns = data::nuscenes;
-  const ns::PredictionSplit s = ns::load_prediction_split(tables.dataroot(), split);
-  const ns::PredictHelper helper(tables);
-  SplitSamples out;
-  out.tokens = s.tokens.size();
-  ns::AgentSampleOptions options;
-  options.future_s = horizon_points / 2.0;  // nuScenes keyframes: 2 Hz
-  std::vector<data::AgentSample> eligible;
-  for (const std::string& token : s.tokens) {
-    data::AgentSample sample = helper.agent_sample(token, options);
-    if (sample.future_agent.size() < static_cast<std::size_t>(horizon_points)) {
-      ++out.short_future;
-      continue;
-    }
-    sample.future_agent.resize(horizon_points);
-    sample.future_global.resize(horizon_points);
-    for (const auto& p : sample.future_agent) {
-      if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
-        throw InputError(located(token, "future coordinate is not finite"));
-      }
-    }
-    eligible.push_back(std::move(sample));
-  }
-  // An even spread over the split, not its first samples (split files list tokens scene
-  // by scene).
-  out.samples = even_spread(std::move(eligible), max_samples);
-  return out;
-}
-
 }  // namespace covernet::train

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "covernet/data/agent_sample.hpp"
+#include "covernet/data/nuscenes/split_samples.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
 
 namespace covernet::train {
@@ -111,16 +112,8 @@ std::vector<std::vector<std::size_t>> epoch_batches(std::size_t n, int batch_siz
                                                     int epoch, bool shuffle, bool drop_last,
                                                     int rank = 0, int world_size = 1);
 
-// The agent samples of a prediction split that have a full future of `horizon_points`
-// points (finite coordinates), in split order. With max_samples > 0 and more eligible
-// samples than that, an even spread of max_samples of them: eligible sample floor(i*n/max)
-// for i = 0..max-1 (0: all).
-struct SplitSamples {
-  std::vector<data::AgentSample> samples;
-  std::size_t tokens = 0;         // tokens in the split
-  std::size_t short_future = 0;   // left out: fewer than horizon_points future points
-};
-SplitSamples load_split_samples(const data::nuscenes::Tables& tables, const std::string& split,
-                                int horizon_points, std::size_t max_samples);
+// The samples training reads: data/nuscenes/split_samples.hpp.
+using data::nuscenes::load_split_samples;
+using data::nuscenes::SplitSamples;
 
 }  // namespace covernet::train

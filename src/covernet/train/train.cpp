@@ -5,6 +5,7 @@
 
 #include "covernet/core/error.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/data/nuscenes/split_samples.hpp"
 #include "covernet/raster/rasterizer.hpp"
 #include "covernet/train/trainer.hpp"
 
@@ -20,14 +21,12 @@ RenderFn rasterizer_render(const raster::Rasterizer& rasterizer) {
 
 }  // namespace
 
-TrainResult train(const TrainConfig& config, const std::filesystem::path& run_dir, bool resume) {
-  if (std::string problem = validate_train_config_with_raster(config); !problem.empty()) {
-    throw InputError("config: " + problem);
-  }
-  if (config.dataroot.empty()) throw InputError("config: field 'data.dataroot' is empty");
-  const DistributedEnv env = DistributedEnv::from_environment();
+TrainResult train(const TrainConfig& config, const std::filesystem::path& run_dir, const RunOptions& options) {
+  if (std::string problem = config.validate(); !problem.empty()) throw InputError("config: " + problem);
+  if (config.dataroot.empty()) throw InputError("config: data.dataroot is empty");
+  const DistributedEnv& env = options.distributed;
   data::nuscenes::LoadOptions load_options;
-  load_options.show_progress = env.is_main();
+  load_options.show_progress = env.is_main() && options.show_progress;
   const auto tables = data::nuscenes::Tables::load(config.dataroot, config.version, load_options);
   const int horizon = config.model.horizon_points;
   TrainInputs inputs;
@@ -52,17 +51,18 @@ TrainResult train(const TrainConfig& config, const std::filesystem::path& run_di
   inputs.render = rasterizer_render(rasterizer);
   inputs.rows = config.raster.rows();
   inputs.cols = config.raster.cols();
-  return train_on(config, inputs, run_dir, resume);
+  return train_on(config, inputs, run_dir, options);
 }
 
 std::unique_ptr<predict::Predictor> load_predictor(const std::filesystem::path& checkpoint,
                                                    const data::nuscenes::Tables& tables, int top) {
-  if (top < 1) throw InputError("--top = " + std::to_string(top) + ": must be >= 1");
+  if (top < 1) throw InputError("top = " + std::to_string(top) + ": must be >= 1 (modes kept per prediction)");
   LoadedModel loaded = load_checkpoint_model(checkpoint);
   auto rasterizer = std::make_shared<raster::Rasterizer>(tables, loaded.config.raster);
   RenderFn render = rasterizer_render(*rasterizer);
   return make_learned_predictor(loaded.model, std::move(render), loaded.config.raster.rows(),
-                                loaded.config.raster.cols(), top, loaded.config.model.kind, rasterizer);
+                                loaded.config.raster.cols(), top, std::string(config::name(loaded.config.model.kind)),
+                                rasterizer);
 }
 
 }  // namespace covernet::train

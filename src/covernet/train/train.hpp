@@ -7,36 +7,31 @@
 #include <memory>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
-#include "covernet/model/trajectory_model.hpp"
+#include "covernet/config/distributed_env.hpp"
+#include "covernet/config/train_config.hpp"
+#include "covernet/data/nuscenes/tables.hpp"
 #include "covernet/predict/predictor.hpp"
-#include "covernet/raster/rasterizer.hpp"
 
 namespace covernet::train {
 
-struct TrainConfig {
-  model::ModelConfig model;
-  // data
-  std::filesystem::path dataroot;
-  std::string version = "v1.0-trainval";
-  std::string train_split = "train", val_split = "val";
-  std::size_t max_train_samples = 0, max_val_samples = 0;  // 0: all
-  raster::RasterParams raster;
-  // optimisation
-  std::string optimizer = "sgd";  // "sgd" | "adam"
-  double lr = 1e-4, momentum = 0.9, weight_decay = 5e-4;
-  std::vector<int> lr_drop_epochs;  // lr *= lr_drop_factor at each
-  double lr_drop_factor = 0.1;
-  int batch_size = 64, epochs = 20;
-  std::uint64_t seed = 0;
-  int threads = 0, loader_threads = 0;  // 0: all cores
-  int checkpoint_every_steps = 0;       // 0: only at epoch end
-};
+// What to train: config/train_config.hpp (torch-free; parse, validate, to_json).
+using config::DistributedEnv;
+using config::learning_rate;
+using config::load_train_config;
+using config::parse_train_config;
+using config::to_json;
+using config::TrainConfig;
 
-TrainConfig load_train_config(const std::filesystem::path& path);
-TrainConfig parse_train_config(const nlohmann::json& j, const std::string& where);
-nlohmann::json to_json(const TrainConfig& config);
+// How this process runs a training, as opposed to what it trains (the config).
+struct RunOptions {
+  bool resume = false;  // continue from RUN_DIR's last complete checkpoint
+  bool show_progress = true;
+  // The process group; the entry point (the CLI) reads it from RANK, WORLD_SIZE, ...
+  DistributedEnv distributed;
+  int prefetch_batches = 4;  // batches the loader builds ahead of the step
+
+  std::string validate() const;  // empty when usable
+};
 
 struct TrainResult {
   std::filesystem::path best_checkpoint;  // RUN_DIR/best.pt
@@ -46,9 +41,10 @@ struct TrainResult {
   std::int64_t steps_done = 0;  // optimisation steps done in all (resumed runs included)
 };
 
-// Trains into run_dir (checkpoints, log.jsonl, config.json). With `resume`, continues
-// from the last complete checkpoint; a finished run returns at once.
-TrainResult train(const TrainConfig& config, const std::filesystem::path& run_dir, bool resume);
+// Trains into run_dir (checkpoints, log.jsonl, config.json). With options.resume,
+// continues from the last complete checkpoint; a finished run returns at once. Throws
+// InputError for bad input and TrainingFailure (core/error.hpp) when the loss diverges.
+TrainResult train(const TrainConfig& config, const std::filesystem::path& run_dir, const RunOptions& options = {});
 
 // A Predictor for a checkpoint (RUN_DIR/best.pt): rasters the sample with the config's
 // raster params, runs the model, returns the top `top` modes in the global frame.

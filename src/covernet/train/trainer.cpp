@@ -18,7 +18,7 @@
 
 #include "covernet/core/error.hpp"
 #include "covernet/core/random.hpp"
-#include "covernet/eval/evaluate.hpp"
+#include "covernet/eval/run_predictor.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/io/json_file.hpp"
 #include "covernet/train/checkpoint.hpp"
@@ -83,7 +83,7 @@ RunState state_from_json(const json& j, const std::string& where) {
 }
 
 std::unique_ptr<torch::optim::Optimizer> make_optimizer(const TrainConfig& c, std::vector<torch::Tensor> params) {
-  if (c.optimizer == "adam") {
+  if (c.optimizer == config::Optimizer::kAdam) {
     return std::make_unique<torch::optim::Adam>(std::move(params),
                                                 torch::optim::AdamOptions(c.lr).weight_decay(c.weight_decay));
   }
@@ -225,39 +225,32 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 
+// Validation through the one evaluation path (eval/run_predictor.hpp), as `covernet
+// predict` + `covernet evaluate` would score the same agents: all modes the predictor
+// keeps (25), ground truth cut to the model's horizon, no OffRoadRate.
 struct Validation {
   bool done = false;
   eval::MetricsReport report;
   double min_ade_5 = 0.0;
 };
 
-Validation run_validation(const std::shared_ptr<model::TrajectoryModelImpl>& model, const TrainInputs& inputs,
-                          int horizon, int batch_size) {
+Validation validate(const std::shared_ptr<model::TrajectoryModelImpl>& model, const TrainInputs& inputs,
+                    int horizon, int batch_size) {
   Validation v;
   if (inputs.val_samples.empty()) return v;
   // A non-owning handle: the predictor must not outlive this call.
   auto handle = std::shared_ptr<model::TrajectoryModelImpl>(model.get(), [](model::TrajectoryModelImpl*) {});
   const auto predictor = make_learned_predictor(handle, inputs.render, inputs.rows, inputs.cols,
                                                 static_cast<int>(predict::kMaxSubmissionModes), "validation");
-  std::vector<predict::Prediction> predictions;
-  eval::GroundTruthByToken truth;
-  const std::size_t chunk = static_cast<std::size_t>(std::max(batch_size, 1));
-  for (std::size_t i = 0; i < inputs.val_samples.size(); i += chunk) {
-    const std::size_t n = std::min(chunk, inputs.val_samples.size() - i);
-    auto batch = predictor->predict_batch({inputs.val_samples.data() + i, n});
-    for (auto& p : batch) predictions.push_back(std::move(p));
-  }
-  for (const auto& s : inputs.val_samples) {
-    predict::Trajectory future(s.future_global.begin(), s.future_global.begin() +
-                                                            std::min<std::size_t>(horizon, s.future_global.size()));
-    truth[s.token()] = {std::move(future), s.map_name};
-  }
-  eval::EvaluationOptions options;
-  options.timesteps = static_cast<std::size_t>(horizon);
-  v.report = eval::evaluate(predictions, truth, options, nullptr, "validation split");
+  eval::ScoreOptions options;
+  options.predict.batch_size = static_cast<std::size_t>(std::max(batch_size, 1));
+  options.predict.show_progress = false;
+  options.evaluation.timesteps = static_cast<std::size_t>(horizon);
+  options.where = "validation split";
+  v.report = eval::score_predictor(*predictor, inputs.val_samples, options).report;
   v.done = true;
-  for (std::size_t i = 0; i < options.paper_ade_k.size(); ++i) {
-    if (options.paper_ade_k[i] == 5) v.min_ade_5 = v.report.paper_min_ade_k[i];
+  for (std::size_t i = 0; i < options.evaluation.paper_ade_k.size(); ++i) {
+    if (options.evaluation.paper_ade_k[i] == 5) v.min_ade_5 = v.report.paper_min_ade_k[i];
   }
   return v;
 }
@@ -289,14 +282,288 @@ std::string kept_log(const fs::path& path, int epochs_done) {
   return kept;
 }
 
+// One call of train_on: what its steps share.
+struct Run {
+  Run(const TrainConfig& c, const TrainInputs& i, const RunOptions& o, const TrainTestHooks& h)
+      : config(c), inputs(i), options(o), hooks(h) {}
+  const TrainConfig& config;
+  const TrainInputs& inputs;
+  const RunOptions& options;
+  const TrainTestHooks& hooks;
+  bool main = true;
+  std::size_t steps_per_epoch = 0;
+  int horizon = 0;
+  fs::path last_path, best_path, log_path;
+  json config_json;
+  std::shared_ptr<model::TrajectoryModelImpl> net;
+  std::unique_ptr<torch::optim::Optimizer> optimizer;
+  RunState state;
+  std::int64_t steps_this_call = 0;
+  Clock::time_point start = Clock::now();
+
+  const DistributedEnv& env() const { return options.distributed; }
+  json meta(const RunState& s) const {
+    return json{{"format", kCheckpointFormat}, {"config", config_json}, {"state", state_json(s)},
+                {"world_size", env().world_size}};
+  }
+  void save_last(const RunState& s) {
+    if (main) write_checkpoint_file(last_path, checkpoint_payload(*net, *optimizer, meta(s)), true);
+  }
+  bool stop_requested() const { return hooks.stop_after_steps > 0 && steps_this_call >= hooks.stop_after_steps; }
+  TrainResult result() const {
+    TrainResult r;
+    r.best_checkpoint = best_path;
+    r.last_checkpoint = last_path;
+    r.epochs_done = state.epoch;
+    r.best_val_min_ade_5 = state.best_val_min_ade_5;
+    r.steps_done = state.global_step;
+    return r;
+  }
+  TrainResult finish() const {
+    if (hooks.on_return) hooks.on_return(*net);
+    return result();
+  }
+};
+
+// The checks that need the inputs and the process group, not only the config.
+std::size_t check_run(const TrainConfig& config, const TrainInputs& inputs, const RunOptions& options) {
+  if (std::string problem = config.validate_optimisation(); !problem.empty()) throw InputError("config: " + problem);
+  if (config.model.horizon_points < 1) throw InputError("config: model.horizon_points must be >= 1");
+  if (std::string problem = options.validate(); !problem.empty()) throw InputError("RunOptions." + problem);
+  if (!inputs.render) throw std::invalid_argument("train_on: no raster source");
+  const int world_size = options.distributed.world_size;
+  if (config.batch_size % world_size != 0) {
+    throw InputError("batch_size = " + std::to_string(config.batch_size) + ": must be a multiple of WORLD_SIZE = " +
+                     std::to_string(world_size) + " (the global batch is split evenly over the ranks)");
+  }
+  const std::size_t steps = inputs.train_samples.size() / static_cast<std::size_t>(config.batch_size);
+  if (steps == 0) {
+    throw InputError("training split: " + std::to_string(inputs.train_samples.size()) +
+                     " samples, fewer than one batch of " + std::to_string(config.batch_size));
+  }
+  return steps;
+}
+
+// Model, optimizer and run state from RUN_DIR's newest good checkpoint. False when there
+// is none (a fresh run).
+bool resume_from_checkpoint(Run& run) {
+  auto found = find_checkpoint(run.last_path);
+  if (!found) return false;
+  for (const auto& why : found->rejected) std::cerr << "covernet train: passing over a damaged checkpoint: " << why << "\n";
+  const std::string where = found->path.string();
+  Payload p;
+  open_payload(found->payload, where, p);
+  if (const std::string d = first_difference(resume_identity(p.meta.at("config")), resume_identity(run.config_json));
+      !d.empty()) {
+    throw InputError(located(where, "the config differs from the checkpoint's in '" + d +
+                                        "' (only epochs and thread counts may change on resume; use a new RUN_DIR)"));
+  }
+  if (p.meta.value("world_size", 1) != run.env().world_size) {
+    std::cerr << "covernet train: resuming a run of world size " << p.meta.value("world_size", 1) << " with "
+              << run.env().world_size << " (same global batch; the arithmetic of the reduction differs)\n";
+  }
+  load_model_weights(p, *run.net, where);
+  try {
+    torch::serialize::InputArchive optimizer_archive;
+    p.root.read("optimizer", optimizer_archive);
+    run.optimizer->load(optimizer_archive);
+    torch::Tensor rng;
+    p.root.read("torch_rng", rng);
+    if (run.main) set_rng_state(rng);
+  } catch (const c10::Error& e) {
+    throw InputError(located(where, std::string("optimizer state or RNG state unreadable: ") + e.what_without_backtrace()));
+  } catch (const std::exception& e) {
+    throw InputError(located(where, std::string("optimizer state or RNG state unreadable: ") + e.what()));
+  }
+  run.state = state_from_json(p.meta.at("state"), where);
+  if (run.options.show_progress && run.main) {
+    std::cerr << "covernet train: resuming from " << where << " at epoch " << run.state.epoch + 1 << ", step "
+              << run.state.global_step << "\n";
+  }
+  return true;
+}
+
+// The model (seeded from the config: a run's initial weights are a function of its
+// config), its optimizer, and the state to start from: a checkpoint's with resume, a
+// fresh one otherwise (refused when RUN_DIR already holds a run).
+void start_run(Run& run, const fs::path& run_dir) {
+  torch::manual_seed(run.config.seed);
+  const ModelFactory factory = run.inputs.make_model ? run.inputs.make_model : ModelFactory(model::make_model);
+  run.net = factory(run.config.model);
+  run.optimizer = make_optimizer(run.config, run.net->parameters());
+  bool resumed = false;
+  std::error_code ec;
+  if (run.options.resume) {
+    resumed = resume_from_checkpoint(run);
+  } else if (run.main && (fs::exists(run.last_path, ec) || fs::exists(fs::path(run.last_path).concat(".prev"), ec))) {
+    throw InputError(located(run_dir.string(), "already holds a training run (last.pt); pass --resume to continue "
+                                               "it, or choose an empty RUN_DIR"));
+  }
+  if (!run.main) {
+    // Each rank draws its own model randomness (e.g. MTP's random tie-breaks).
+    torch::manual_seed(derive_seed(run.config.seed, 0x72616e6b,
+                                   static_cast<std::uint64_t>(run.env().rank) * 1000003u +
+                                       static_cast<std::uint64_t>(run.state.global_step)));
+  }
+  if (run.main) {
+    io::write_text_atomic(run_dir / "config.json", run.config_json.dump(2) + "\n");
+    if (resumed) io::write_text_atomic(run.log_path, kept_log(run.log_path, run.state.epoch));
+  }
+}
+
+// What one epoch's batches did.
+struct EpochWork {
+  double lr = 0.0;
+  double step_s = 0.0;
+  std::int64_t samples = 0;
+  LoaderStats loader;
+  bool stopped = false;  // the test hook stopped it mid-epoch
+};
+
+// One optimisation step on `batch`; returns the loss averaged over ranks.
+double train_step(Run& run, Communicator& comm, Batch& batch, int epoch, double lr) {
+  const std::int64_t n = batch.size();
+  const TrainInputs& in = run.inputs;
+  const auto images = torch::from_blob(batch.images.data(), {n, 3, in.rows, in.cols}, torch::kFloat32);
+  const auto state_in = torch::from_blob(batch.state.data(), {n, kStateSize}, torch::kFloat32);
+  const auto future = torch::from_blob(batch.future.data(), {n, run.horizon, 2}, torch::kFloat32);
+  std::vector<torch::Tensor> buffers = run.net->buffers();
+  if (run.env().world_size > 1) {
+    torch::NoGradGuard no_grad;
+    comm.broadcast(buffers, 0);  // BatchNorm running statistics follow rank 0 (DDP's broadcast_buffers)
+  }
+  run.optimizer->zero_grad();
+  const model::ModelOutput out = run.net->forward(images, state_in);
+  torch::Tensor loss = run.net->loss(out, state_in, future);
+  loss.backward();
+  torch::Tensor loss_value = loss.detach().reshape({1}).to(torch::kFloat32).clone();
+  if (run.env().world_size > 1) {
+    std::vector<torch::Tensor> reduce;
+    for (auto& p : run.net->parameters()) {
+      if (p.grad().defined()) reduce.push_back(p.mutable_grad());
+    }
+    reduce.push_back(loss_value);
+    comm.allreduce_mean(reduce);
+  }
+  const double loss_d = loss_value.item<double>();
+  if (!std::isfinite(loss_d)) {
+    const long long step = run.state.global_step + 1;
+    throw TrainingFailure("the loss is " + std::to_string(loss_d) + " at epoch " + std::to_string(epoch + 1) +
+                              ", step " + std::to_string(step) + " (lr " + std::to_string(lr) +
+                              "); the weights are not updated. Lower optimizer.lr, or check the data",
+                          epoch + 1, step, lr);
+  }
+  run.optimizer->step();
+  return loss_d;
+}
+
+// The epoch's batches (from where a resumed epoch stopped), with the progress line and
+// the mid-epoch checkpoints.
+EpochWork train_epoch(Run& run, Communicator& comm, ProgressLine& progress, const LoaderOptions& loader_options,
+                      int epoch) {
+  const TrainConfig& c = run.config;
+  EpochWork work;
+  work.lr = learning_rate(c, epoch);
+  set_lr(*run.optimizer, work.lr);
+  auto jobs = epoch_batches(run.inputs.train_samples.size(), c.batch_size, c.seed, epoch, /*shuffle=*/true,
+                            /*drop_last=*/true, run.env().rank, run.env().world_size);
+  jobs.erase(jobs.begin(), jobs.begin() + std::min<std::int64_t>(run.state.step_in_epoch, jobs.size()));
+  BatchLoader loader(run.inputs.train_samples, run.inputs.render, std::move(jobs), loader_options);
+  run.net->train();
+  const std::int64_t total_steps = static_cast<std::int64_t>(run.steps_per_epoch) * c.epochs;
+  while (auto batch = loader.next()) {
+    const auto step_start = Clock::now();
+    const double loss = train_step(run, comm, *batch, epoch, work.lr);
+    work.step_s += seconds_since(step_start);
+    RunState& s = run.state;
+    ++s.global_step;
+    ++s.step_in_epoch;
+    ++run.steps_this_call;
+    s.epoch_loss_sum += loss;
+    ++s.epoch_loss_steps;
+    work.samples += batch->size() * run.env().world_size;
+
+    const bool epoch_end = s.step_in_epoch >= static_cast<std::int64_t>(run.steps_per_epoch);
+    const double rate = run.steps_this_call / std::max(seconds_since(run.start), 1e-9);
+    const double eta = (total_steps - s.global_step) / std::max(rate, 1e-9);
+    progress.update("train epoch " + std::to_string(epoch + 1) + "/" + std::to_string(c.epochs) + " step " +
+                        std::to_string(s.step_in_epoch) + "/" + std::to_string(run.steps_per_epoch) + " loss " +
+                        fixed(loss, 4) + " (mean " + fixed(s.epoch_loss_sum / s.epoch_loss_steps, 4) + ") " +
+                        fixed(rate * c.batch_size, 1) + " samples/s ETA " + fixed(eta, 0) + " s",
+                    epoch_end);
+    if (!epoch_end && c.checkpoint_every_steps > 0 && s.global_step % c.checkpoint_every_steps == 0) {
+      run.save_last(s);
+    }
+    if (!epoch_end && run.stop_requested()) {
+      work.stopped = true;
+      return work;
+    }
+  }
+  work.loader = loader.stats();
+  return work;
+}
+
+// Epoch end: validation, best, log line, then the epoch's checkpoint (in that order, so
+// that a kill anywhere in between redoes the same work on resume).
+void finish_epoch(Run& run, const EpochWork& work, int epoch, Clock::time_point epoch_start) {
+  const RunState& state = run.state;
+  const double train_loss = state.epoch_loss_sum / std::max<std::int64_t>(state.epoch_loss_steps, 1);
+  Validation val;
+  if (run.main) val = validate(run.net, run.inputs, run.horizon, run.config.batch_size);
+  run.net->train();
+  RunState next = state;
+  next.epoch = epoch + 1;
+  next.step_in_epoch = 0;
+  next.epoch_loss_sum = 0.0;
+  next.epoch_loss_steps = 0;
+  const double metric = val.done ? val.min_ade_5 : train_loss;
+  const bool improved = run.main && metric < state.best_metric;
+  if (improved) {
+    next.best_metric = metric;
+    next.best_epoch = epoch + 1;
+    next.best_metric_name = val.done ? "val_minADE_5" : "train_loss";
+    next.best_val_min_ade_5 = val.done ? val.min_ade_5 : 0.0;
+    write_checkpoint_file(run.best_path, checkpoint_payload(*run.net, *run.optimizer, run.meta(next)), false);
+  }
+  if (run.main) {
+    const double epoch_s = seconds_since(epoch_start);
+    const json line = {{"epoch", epoch + 1},
+                       {"global_step", state.global_step},
+                       {"lr", work.lr},
+                       {"train_loss", train_loss},
+                       {"train_steps", state.epoch_loss_steps},
+                       {"val", validation_json(val)},
+                       {"best", improved},
+                       {"best_epoch", next.best_epoch},
+                       {"seconds", epoch_s},
+                       {"samples_per_s", work.samples / std::max(epoch_s, 1e-9)},
+                       {"step_s", work.step_s},
+                       {"loader_wait_s", work.loader.wait_s},
+                       {"loader_build_s", work.loader.produce_s},
+                       {"world_size", run.env().world_size}};
+    io::write_text_atomic(run.log_path, kept_log(run.log_path, epoch) + line.dump() + "\n");
+    if (run.options.show_progress) {
+      std::cerr << "epoch " << epoch + 1 << ": train loss " << fixed(train_loss, 4);
+      if (val.done) std::cerr << ", val minADE_5 " << fixed(val.min_ade_5, 3) << " m";
+      std::cerr << ", loader waited " << fixed(work.loader.wait_s, 2) << " s of " << fixed(epoch_s, 2) << " s"
+                << (improved ? " (best)" : "") << "\n";
+    }
+  }
+  run.state = next;
+  run.save_last(run.state);
+}
+
 }  // namespace
 
-double learning_rate(const TrainConfig& config, int epoch) {
-  double lr = config.lr;
-  for (int drop : config.lr_drop_epochs) {
-    if (drop <= epoch) lr *= config.lr_drop_factor;
-  }
-  return lr;
+std::string RunOptions::validate() const {
+  if (std::string problem = distributed.validate(); !problem.empty()) return "distributed." + problem;
+  if (prefetch_batches < 1) return "prefetch_batches = " + std::to_string(prefetch_batches) + ": must be >= 1";
+  return "";
+}
+
+void set_compute_threads(int threads) {
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  torch::set_num_threads(threads > 0 ? threads : static_cast<int>(cores));
 }
 
 std::vector<torch::Tensor> model_state_tensors(const torch::nn::Module& model) {
@@ -306,262 +573,47 @@ std::vector<torch::Tensor> model_state_tensors(const torch::nn::Module& model) {
   return out;
 }
 
-TrainResult train_on(const TrainConfig& config, const TrainInputs& inputs, const fs::path& run_dir, bool resume,
-                     const TrainHooks& hooks) {
-  if (std::string problem = validate_train_config(config); !problem.empty()) throw InputError("config: " + problem);
-  if (!inputs.render) throw std::invalid_argument("train_on: no raster source");
-  const DistributedEnv env = hooks.distributed ? *hooks.distributed : DistributedEnv::from_environment();
-  const bool main = env.is_main();
-  if (config.batch_size % env.world_size != 0) {
-    throw InputError("field 'batch_size' = " + std::to_string(config.batch_size) +
-                     ": must be a multiple of WORLD_SIZE = " + std::to_string(env.world_size) +
-                     " (the global batch is split evenly over the ranks)");
-  }
-  const std::size_t steps_per_epoch = inputs.train_samples.size() / static_cast<std::size_t>(config.batch_size);
-  if (steps_per_epoch == 0) {
-    throw InputError("training split: " + std::to_string(inputs.train_samples.size()) +
-                     " samples, fewer than one batch of " + std::to_string(config.batch_size));
-  }
-  const int horizon = config.model.horizon_points;
-  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-
+TrainResult train_on(const TrainConfig& config, const TrainInputs& inputs, const fs::path& run_dir,
+                     const RunOptions& options, const TrainTestHooks& hooks) {
+  Run run(config, inputs, options, hooks);
+  run.steps_per_epoch = check_run(config, inputs, options);
+  run.main = options.distributed.is_main();
+  run.horizon = config.model.horizon_points;
+  run.last_path = run_dir / "last.pt";
+  run.best_path = run_dir / "best.pt";
+  run.log_path = run_dir / "log.jsonl";
+  run.config_json = to_json(config);
   std::error_code ec;
-  if (main) fs::create_directories(run_dir, ec);
+  if (run.main) fs::create_directories(run_dir, ec);
   std::unique_ptr<RunDirLock> lock;
-  if (main) lock = std::make_unique<RunDirLock>(run_dir);
-  const fs::path last_path = run_dir / "last.pt", best_path = run_dir / "best.pt", log_path = run_dir / "log.jsonl";
+  if (run.main) lock = std::make_unique<RunDirLock>(run_dir);
+  start_run(run, run_dir);
+  if (run.state.epoch >= config.epochs) return run.finish();
 
-  torch::set_num_threads(config.threads > 0 ? config.threads : static_cast<int>(cores));
-  torch::manual_seed(config.seed);
-  const ModelFactory factory = inputs.make_model ? inputs.make_model : ModelFactory(model::make_model);
-  std::shared_ptr<model::TrajectoryModelImpl> net = factory(config.model);
-  auto optimizer = make_optimizer(config, net->parameters());
-
-  const json config_json = to_json(config);
-  RunState state;
-  bool resumed = false;
-  if (resume) {
-    if (auto found = find_checkpoint(last_path)) {
-      for (const auto& why : found->rejected) {
-        std::cerr << "covernet train: passing over a damaged checkpoint: " << why << "\n";
-      }
-      Payload p;
-      open_payload(found->payload, found->path.string(), p);
-      if (const std::string d = first_difference(resume_identity(p.meta.at("config")), resume_identity(config_json));
-          !d.empty()) {
-        throw InputError(located(found->path.string(), "the config differs from the checkpoint's in '" + d +
-                                                           "' (only epochs and thread counts may change on resume; "
-                                                           "use a new RUN_DIR)"));
-      }
-      if (p.meta.value("world_size", 1) != env.world_size) {
-        std::cerr << "covernet train: resuming a run of world size " << p.meta.value("world_size", 1) << " with "
-                  << env.world_size << " (same global batch; the arithmetic of the reduction differs)\n";
-      }
-      load_model_weights(p, *net, found->path.string());
-      try {
-        torch::serialize::InputArchive optimizer_archive;
-        p.root.read("optimizer", optimizer_archive);
-        optimizer->load(optimizer_archive);
-        torch::Tensor rng;
-        p.root.read("torch_rng", rng);
-        if (main) set_rng_state(rng);
-      } catch (const c10::Error& e) {
-        throw InputError(located(found->path.string(), std::string("optimizer state or RNG state unreadable: ") +
-                                                           e.what_without_backtrace()));
-      } catch (const std::exception& e) {
-        throw InputError(located(found->path.string(), std::string("optimizer state or RNG state unreadable: ") +
-                                                           e.what()));
-      }
-      state = state_from_json(p.meta.at("state"), found->path.string());
-      resumed = true;
-      if (hooks.show_progress && main) {
-        std::cerr << "covernet train: resuming from " << found->path.string() << " at epoch " << state.epoch + 1
-                  << ", step " << state.global_step << "\n";
-      }
-    }
-  } else if (main && (fs::exists(last_path, ec) || fs::exists(fs::path(last_path).concat(".prev"), ec))) {
-    throw InputError(located(run_dir.string(), "already holds a training run (last.pt); pass --resume to continue "
-                                               "it, or choose an empty RUN_DIR"));
-  }
-  if (!main) {
-    // Each rank draws its own model randomness (e.g. MTP's random tie-breaks).
-    torch::manual_seed(derive_seed(config.seed, 0x72616e6b, static_cast<std::uint64_t>(env.rank) * 1000003u +
-                                                                static_cast<std::uint64_t>(state.global_step)));
-  }
-  if (main) {
-    io::write_text_atomic(run_dir / "config.json", config_json.dump(2) + "\n");
-    if (resumed) io::write_text_atomic(log_path, kept_log(log_path, state.epoch));
-  }
-
-  TrainResult result;
-  result.best_checkpoint = best_path;
-  result.last_checkpoint = last_path;
-  result.epochs_done = state.epoch;
-  result.best_val_min_ade_5 = state.best_val_min_ade_5;
-  result.steps_done = state.global_step;
-  if (state.epoch >= config.epochs) {
-    if (hooks.on_return) hooks.on_return(*net);
-    return result;
-  }
-
-  Communicator comm(env);
-  std::vector<torch::Tensor> params = net->parameters();
-  std::vector<torch::Tensor> buffers = net->buffers();
+  Communicator comm(options.distributed);
   {
     torch::NoGradGuard no_grad;
+    std::vector<torch::Tensor> params = run.net->parameters(), buffers = run.net->buffers();
     comm.broadcast(params, 0);  // every rank starts from rank 0's weights (as DDP does)
     comm.broadcast(buffers, 0);
   }
-
-  auto make_meta = [&](const RunState& s) {
-    return json{{"format", kCheckpointFormat}, {"config", config_json}, {"state", state_json(s)},
-                {"world_size", env.world_size}};
-  };
-  auto save_last = [&](const RunState& s) {
-    if (main) write_checkpoint_file(last_path, checkpoint_payload(*net, *optimizer, make_meta(s)), true);
-  };
-
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   LoaderOptions loader_options;
   loader_options.rows = inputs.rows;
   loader_options.cols = inputs.cols;
-  loader_options.horizon_points = horizon;
+  loader_options.horizon_points = run.horizon;
   loader_options.threads = config.loader_threads > 0 ? config.loader_threads : static_cast<int>(cores);
-  loader_options.prefetch_batches = hooks.prefetch_batches;
-
-  ProgressLine progress(hooks.show_progress && main);
-  const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * config.epochs;
-  const auto run_start = Clock::now();
-  std::int64_t steps_this_call = 0;
-
-  for (int epoch = state.epoch; epoch < config.epochs; ++epoch) {
-    const double lr = learning_rate(config, epoch);
-    set_lr(*optimizer, lr);
-    auto jobs = epoch_batches(inputs.train_samples.size(), config.batch_size, config.seed, epoch, true, true,
-                              env.rank, env.world_size);
-    jobs.erase(jobs.begin(), jobs.begin() + std::min<std::int64_t>(state.step_in_epoch, jobs.size()));
-    BatchLoader loader(inputs.train_samples, inputs.render, std::move(jobs), loader_options);
-    net->train();
+  loader_options.prefetch_batches = options.prefetch_batches;
+  ProgressLine progress(options.show_progress && run.main);
+  run.start = Clock::now();
+  for (int epoch = run.state.epoch; epoch < config.epochs; ++epoch) {
     const auto epoch_start = Clock::now();
-    double step_s = 0.0;
-    std::int64_t epoch_samples = 0;
-    while (auto batch = loader.next()) {
-      const auto step_start = Clock::now();
-      const std::int64_t n = batch->size();
-      const auto images = torch::from_blob(batch->images.data(), {n, 3, inputs.rows, inputs.cols}, torch::kFloat32);
-      const auto state_in = torch::from_blob(batch->state.data(), {n, kStateSize}, torch::kFloat32);
-      const auto future = torch::from_blob(batch->future.data(), {n, horizon, 2}, torch::kFloat32);
-      if (env.world_size > 1) {
-        torch::NoGradGuard no_grad;
-        comm.broadcast(buffers, 0);  // BatchNorm running statistics follow rank 0 (DDP's broadcast_buffers)
-      }
-      optimizer->zero_grad();
-      const model::ModelOutput out = net->forward(images, state_in);
-      torch::Tensor loss = net->loss(out, state_in, future);
-      loss.backward();
-      torch::Tensor loss_value = loss.detach().reshape({1}).to(torch::kFloat32).clone();
-      if (env.world_size > 1) {
-        std::vector<torch::Tensor> reduce;
-        for (auto& p : params) {
-          if (p.grad().defined()) reduce.push_back(p.mutable_grad());
-        }
-        reduce.push_back(loss_value);
-        comm.allreduce_mean(reduce);
-      }
-      const double loss_d = loss_value.item<double>();
-      if (!std::isfinite(loss_d)) {
-        throw std::runtime_error("training loss is " + std::to_string(loss_d) + " at epoch " +
-                                 std::to_string(epoch + 1) + ", step " + std::to_string(state.global_step + 1) +
-                                 " (lr " + std::to_string(lr) + "); the weights are not updated");
-      }
-      optimizer->step();
-      step_s += seconds_since(step_start);
-      ++state.global_step;
-      ++state.step_in_epoch;
-      ++steps_this_call;
-      state.epoch_loss_sum += loss_d;
-      ++state.epoch_loss_steps;
-      epoch_samples += n * env.world_size;
-
-      const bool epoch_end = state.step_in_epoch >= static_cast<std::int64_t>(steps_per_epoch);
-      const double elapsed = seconds_since(run_start);
-      const double rate = steps_this_call / std::max(elapsed, 1e-9);
-      const double eta = (total_steps - state.global_step) / std::max(rate, 1e-9);
-      progress.update("train epoch " + std::to_string(epoch + 1) + "/" + std::to_string(config.epochs) + " step " +
-                          std::to_string(state.step_in_epoch) + "/" + std::to_string(steps_per_epoch) + " loss " +
-                          fixed(loss_d, 4) + " (mean " + fixed(state.epoch_loss_sum / state.epoch_loss_steps, 4) +
-                          ") " + fixed(rate * config.batch_size, 1) + " samples/s ETA " + fixed(eta, 0) + " s",
-                      epoch_end);
-      if (!epoch_end && config.checkpoint_every_steps > 0 && state.global_step % config.checkpoint_every_steps == 0) {
-        save_last(state);
-      }
-      if (!epoch_end && hooks.stop_after_steps > 0 && steps_this_call >= hooks.stop_after_steps) {
-        result.epochs_done = state.epoch;
-        result.steps_done = state.global_step;
-        if (hooks.on_return) hooks.on_return(*net);
-        return result;
-      }
-    }
-    const LoaderStats loader_stats = loader.stats();
-
-    // Epoch end: validation, best, log line, then the epoch's checkpoint (in that order,
-    // so that a kill anywhere in between redoes the same work on resume).
-    const double train_loss = state.epoch_loss_sum / std::max<std::int64_t>(state.epoch_loss_steps, 1);
-    Validation val;
-    if (main) val = run_validation(net, inputs, horizon, config.batch_size);
-    net->train();
-    RunState next = state;
-    next.epoch = epoch + 1;
-    next.step_in_epoch = 0;
-    next.epoch_loss_sum = 0.0;
-    next.epoch_loss_steps = 0;
-    const double metric = val.done ? val.min_ade_5 : train_loss;
-    const bool improved = main && metric < state.best_metric;
-    if (improved) {
-      next.best_metric = metric;
-      next.best_epoch = epoch + 1;
-      next.best_metric_name = val.done ? "val_minADE_5" : "train_loss";
-      next.best_val_min_ade_5 = val.done ? val.min_ade_5 : 0.0;
-      write_checkpoint_file(best_path, checkpoint_payload(*net, *optimizer, make_meta(next)), false);
-    }
-    if (main) {
-      const double epoch_s = seconds_since(epoch_start);
-      json line = {{"epoch", epoch + 1},
-                   {"global_step", state.global_step},
-                   {"lr", lr},
-                   {"train_loss", train_loss},
-                   {"train_steps", state.epoch_loss_steps},
-                   {"val", validation_json(val)},
-                   {"best", improved},
-                   {"best_epoch", next.best_epoch},
-                   {"seconds", epoch_s},
-                   {"samples_per_s", epoch_samples / std::max(epoch_s, 1e-9)},
-                   {"step_s", step_s},
-                   {"loader_wait_s", loader_stats.wait_s},
-                   {"loader_build_s", loader_stats.produce_s},
-                   {"world_size", env.world_size}};
-      io::write_text_atomic(log_path, kept_log(log_path, epoch) + line.dump() + "\n");
-      if (hooks.show_progress) {
-        std::cerr << "epoch " << epoch + 1 << ": train loss " << fixed(train_loss, 4);
-        if (val.done) std::cerr << ", val minADE_5 " << fixed(val.min_ade_5, 3) << " m";
-        std::cerr << ", loader waited " << fixed(loader_stats.wait_s, 2) << " s of " << fixed(epoch_s, 2) << " s"
-                  << (improved ? " (best)" : "") << "\n";
-      }
-    }
-    state = next;
-    save_last(state);
-    if (hooks.stop_after_steps > 0 && steps_this_call >= hooks.stop_after_steps && state.epoch < config.epochs) {
-      result.epochs_done = state.epoch;
-      result.best_val_min_ade_5 = state.best_val_min_ade_5;
-      result.steps_done = state.global_step;
-      if (hooks.on_return) hooks.on_return(*net);
-      return result;
-    }
+    const EpochWork work = train_epoch(run, comm, progress, loader_options, epoch);
+    if (work.stopped) return run.finish();
+    finish_epoch(run, work, epoch, epoch_start);
+    if (run.stop_requested() && run.state.epoch < config.epochs) return run.finish();
   }
-  result.epochs_done = state.epoch;
-  result.best_val_min_ade_5 = state.best_val_min_ade_5;
-  result.steps_done = state.global_step;
-  if (hooks.on_return) hooks.on_return(*net);
-  return result;
+  return run.finish();
 }
 
 LoadedModel load_checkpoint_model(const fs::path& checkpoint, const ModelFactory& make_model) {

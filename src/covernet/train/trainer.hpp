@@ -21,7 +21,6 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,16 +34,6 @@
 
 namespace covernet::train {
 
-// The config's own rules (ranges, names), each message naming the field. Empty when valid.
-// validate_train_config_with_raster adds the raster's validate() and the model's input
-// size equal to the raster's.
-std::string validate_train_config(const TrainConfig& config);
-std::string validate_train_config_with_raster(const TrainConfig& config);
-
-// The learning rate of epoch `epoch` (0-based): lr times lr_drop_factor for every entry of
-// lr_drop_epochs <= epoch (a drop at E applies from the (E+1)-th epoch on, after E epochs).
-double learning_rate(const TrainConfig& config, int epoch);
-
 using ModelFactory = std::function<std::shared_ptr<model::TrajectoryModelImpl>(const model::ModelConfig&)>;
 
 struct TrainInputs {
@@ -54,23 +43,25 @@ struct TrainInputs {
   ModelFactory make_model;  // empty: model::make_model
 };
 
-struct TrainHooks {
+// Test-only hooks, kept apart from the user's settings (RunOptions) and the config.
+struct TrainTestHooks {
   // Returns after this many optimisation steps of this call, as if the process had been
   // killed there (checkpoints due at or before that step are written, nothing else); 0:
   // never. For resume tests.
   std::int64_t stop_after_steps = 0;
-  bool show_progress = true;
-  // Prefetch depth of the loader, batches.
-  int prefetch_batches = 4;
-  // The process group; empty: DistributedEnv::from_environment().
-  std::optional<DistributedEnv> distributed;
   // Called with the model as it is when train_on returns (every rank), e.g. to compare
   // the weights of ranks or of runs.
   std::function<void(const model::TrajectoryModelImpl&)> on_return;
 };
 
+// The loop: validates config.validate_optimisation(), then trains from `inputs`. Does not
+// touch the process's thread count (the entry point sets it: set_compute_threads).
 TrainResult train_on(const TrainConfig& config, const TrainInputs& inputs, const std::filesystem::path& run_dir,
-                     bool resume, const TrainHooks& hooks = {});
+                     const RunOptions& options, const TrainTestHooks& hooks = {});
+
+// libtorch's intra-op threads for this process: `threads`, or every core when 0. Called
+// by entry points (covernet train, the experiment's training stage), never by train_on.
+void set_compute_threads(int threads);
 
 // A checkpoint read back: the meta JSON and the model's weights loaded into a model made
 // by `make_model` (empty: model::make_model) from the checkpoint's own config.

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
+#include <sstream>
+
+#include "covernet/trajset/detail/support.hpp"
 
 namespace covernet::trajset {
 
@@ -12,18 +14,18 @@ int BicycleModelOptions::steps_per_output() const {
 }
 
 std::string BicycleModelOptions::validate() const {
-  auto bad = [](const std::string& name, double value, const std::string& rule) {
-    return name + " = " + std::to_string(value) + " " + rule;
-  };
-  if (!(wheelbase_m > 0.0) || !std::isfinite(wheelbase_m)) return bad("wheelbase_m", wheelbase_m, "must be > 0");
-  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) return bad("dt_s", dt_s, "must be > 0");
-  if (horizon == 0) return "horizon = 0 must be >= 1";
-  if (!(step_s > 0.0) || !(step_s <= dt_s)) return bad("step_s", step_s, "must be in (0, dt_s]");
+  using detail::invalid_field;
+  if (!(wheelbase_m > 0.0) || !std::isfinite(wheelbase_m)) {
+    return invalid_field("wheelbase_m", wheelbase_m, "must be > 0 and finite");
+  }
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) return invalid_field("dt_s", dt_s, "must be > 0 and finite");
+  if (horizon == 0) return invalid_field("horizon", horizon, "must be >= 1");
+  if (!(step_s > 0.0) || !(step_s <= dt_s)) return invalid_field("step_s", step_s, "must be in (0, dt_s]");
   if (!(max_steer_rad >= 0.0) || !(max_steer_rad < 1.5707963267948966)) {
-    return bad("max_steer_rad", max_steer_rad, "must be in [0, pi/2) (0: unlimited)");
+    return invalid_field("max_steer_rad", max_steer_rad, "must be in [0, pi/2) (0: unlimited)");
   }
   if (!(lateral_speed_floor_mps > 0.0) || !std::isfinite(lateral_speed_floor_mps)) {
-    return bad("lateral_speed_floor_mps", lateral_speed_floor_mps, "must be > 0");
+    return invalid_field("lateral_speed_floor_mps", lateral_speed_floor_mps, "must be > 0 and finite");
   }
   return {};
 }
@@ -37,16 +39,19 @@ ControlProfile ControlProfile::constant(double lateral_accel_mps2, double accel_
 }
 
 std::string ControlProfile::validate() const {
-  if (segments.empty()) return "a control profile needs at least one segment";
+  if (segments.empty()) return "segments = []: a control profile needs at least one segment";
   double previous = 0.0;
   for (std::size_t s = 0; s < segments.size(); ++s) {
     const ControlSegment& g = segments[s];
-    if (!std::isfinite(g.steer) || !std::isfinite(g.accel_mps2)) {
-      return "segment " + std::to_string(s) + ": controls must be finite";
+    const std::string field = "segments[" + std::to_string(s) + "].";
+    if (!std::isfinite(g.steer)) return detail::invalid_field(field + "steer", g.steer, "must be finite");
+    if (!std::isfinite(g.accel_mps2)) {
+      return detail::invalid_field(field + "accel_mps2", g.accel_mps2, "must be finite");
     }
     if (!(g.until_s > previous)) {
-      return "segment " + std::to_string(s) + ": until_s = " + std::to_string(g.until_s) +
-             " must exceed the previous segment's end " + std::to_string(previous);
+      std::ostringstream rule;
+      rule << "must exceed the previous segment's end " << previous;
+      return detail::invalid_field(field + "until_s", g.until_s, rule.str());
     }
     previous = g.until_s;
   }
@@ -136,12 +141,8 @@ void advance(const StepControls& c, Internal& s, double h) {
 }
 
 void check(const BicycleModelOptions& options, const ControlProfile& profile) {
-  if (const std::string p = options.validate(); !p.empty()) {
-    throw std::invalid_argument("BicycleModelOptions: " + p);
-  }
-  if (const std::string p = profile.validate(); !p.empty()) {
-    throw std::invalid_argument("ControlProfile: " + p);
-  }
+  detail::throw_if_invalid("BicycleModelOptions", options.validate());
+  detail::throw_if_invalid("ControlProfile", profile.validate());
 }
 
 template <typename Sample>

@@ -89,8 +89,8 @@ struct ControlProfile {
 };
 
 // Integrates `profile` from `start` and writes the T sampled points (x0, y0, x1, y1, ...,
-// float32) to `out` (2 * horizon floats). Throws std::invalid_argument for invalid options
-// or profile.
+// float32) to `out` (2 * horizon floats). Throws InputError for invalid options or
+// profile.
 void integrate_bicycle(const BicycleModelOptions& options, const ControlProfile& profile,
                        const BicycleState& start, float* out);
 

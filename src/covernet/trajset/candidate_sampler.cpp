@@ -4,16 +4,16 @@
 #include <cmath>
 #include <numbers>
 #include <random>
-#include <stdexcept>
 #include <string>
 
 #include "covernet/core/random.hpp"
+#include "covernet/trajset/detail/support.hpp"
 
 namespace covernet::trajset {
 
 std::string CandidateSamplerOptions::validate() const {
-  if (horizon == 0) return "horizon = 0 must be >= 1";
-  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) return "dt_s = " + std::to_string(dt_s) + " must be > 0";
+  if (horizon == 0) return detail::invalid_field("horizon", horizon, "must be >= 1");
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) return detail::invalid_field("dt_s", dt_s, "must be > 0 and finite");
   return {};
 }
 
@@ -40,9 +40,7 @@ constexpr double kMaxSpeed = 20.0;   // m/s
 }  // namespace
 
 SampledCandidates sample_candidates(const CandidateSamplerOptions& options) {
-  if (const std::string problem = options.validate(); !problem.empty()) {
-    throw std::invalid_argument("CandidateSamplerOptions: " + problem);
-  }
+  detail::throw_if_invalid("CandidateSamplerOptions", options.validate());
   Random rng(options.seed);
   const std::size_t n = options.count, horizon = options.horizon;
   std::vector<float> xy(n * horizon * 2);

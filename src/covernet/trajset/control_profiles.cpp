@@ -3,7 +3,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
-#include <stdexcept>
+
+#include "covernet/trajset/detail/support.hpp"
 
 namespace covernet::trajset {
 
@@ -20,29 +21,39 @@ std::vector<double> GridAxis::values() const {
 }
 
 std::string GridAxis::validate(const std::string& name) const {
-  if (!std::isfinite(min) || !std::isfinite(max)) return name + ": bounds must be finite";
-  if (!(step > 0.0) || !std::isfinite(step)) {
-    return name + ": step = " + std::to_string(step) + " must be > 0";
+  using detail::invalid_field;
+  if (!std::isfinite(min)) return invalid_field(name + ".min", min, "must be finite");
+  if (!std::isfinite(max)) return invalid_field(name + ".max", max, "must be finite");
+  if (!(step > 0.0) || !std::isfinite(step)) return invalid_field(name + ".step", step, "must be > 0 and finite");
+  std::ostringstream rule;
+  if (max < min) {
+    rule << "must not be below min = " << min;
+    return invalid_field(name + ".max", max, rule.str());
   }
-  if (max < min) return name + ": max = " + std::to_string(max) + " is below min = " + std::to_string(min);
-  if ((max - min) / step > 1e5) return name + ": more than 100000 values";
+  if ((max - min) / step > 1e5) {
+    rule << "gives more than 100000 values from " << min << " to " << max;
+    return invalid_field(name + ".step", step, rule.str());
+  }
   return {};
 }
 
 std::string ControlGridOptions::validate() const {
   if (auto p = lateral_accel_mps2.validate("lateral_accel_mps2"); !p.empty()) return p;
   if (auto p = longitudinal_accel_mps2.validate("longitudinal_accel_mps2"); !p.empty()) return p;
-  if (segment_ends_s.empty()) return "segment_ends_s: at least one segment end is needed";
+  if (segment_ends_s.empty()) return "segment_ends_s = []: at least one segment end is needed";
   double previous = 0.0;
-  for (double end : segment_ends_s) {
+  for (std::size_t s = 0; s < segment_ends_s.size(); ++s) {
+    const double end = segment_ends_s[s];
     if (!(end > previous) || !std::isfinite(end)) {
-      return "segment_ends_s: " + std::to_string(end) + " must be finite and exceed " +
-             std::to_string(previous);
+      std::ostringstream rule;
+      rule << "must be finite and exceed the previous end (" << previous << ")";
+      return detail::invalid_field("segment_ends_s[" + std::to_string(s) + "]", end, rule.str());
     }
     previous = end;
   }
   if (profile_count() > 5'000'000) {
-    return "the grid has " + std::to_string(profile_count()) + " profiles (limit 5000000)";
+    return detail::invalid_field("profile_count()", profile_count(),
+                                 "must be <= 5000000 (coarsen the grids or use fewer segments)");
   }
   return {};
 }
@@ -55,9 +66,7 @@ std::size_t ControlGridOptions::profile_count() const {
 }
 
 std::vector<ControlProfile> make_control_profiles(const ControlGridOptions& grid) {
-  if (const std::string p = grid.validate(); !p.empty()) {
-    throw std::invalid_argument("ControlGridOptions: " + p);
-  }
+  detail::throw_if_invalid("ControlGridOptions", grid.validate());
   const std::vector<double> lat = grid.lateral_accel_mps2.values();
   const std::vector<double> lon = grid.longitudinal_accel_mps2.values();
   const std::size_t per_segment = lat.size() * lon.size();

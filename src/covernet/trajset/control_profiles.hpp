@@ -36,7 +36,7 @@ struct ControlGridOptions {
 };
 
 // The profiles in a fixed order: segment 0's values vary slowest; within a segment,
-// lateral slowest, longitudinal fastest. Throws std::invalid_argument when invalid.
+// lateral slowest, longitudinal fastest. Throws InputError when invalid.
 std::vector<ControlProfile> make_control_profiles(const ControlGridOptions& grid);
 
 // Parses "lat=MIN:MAX:STEP,lon=MIN:MAX:STEP" (either part may be left out) onto `grid`.

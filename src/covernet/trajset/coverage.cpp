@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <limits>
-#include <stdexcept>
 
+#include "covernet/core/error.hpp"
 #include "covernet/core/progress.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
 
@@ -11,11 +11,10 @@ namespace covernet::trajset {
 
 Nearest nearest_elements(const TrajectorySet& set, const TrajectorySet& trajectories,
                          Metric metric, bool show_progress) {
-  if (set.empty()) throw std::invalid_argument("nearest_elements: empty trajectory set");
+  if (set.empty()) throw InputError("nearest_elements: empty trajectory set");
   if (set.horizon() != trajectories.horizon() && !trajectories.empty()) {
-    throw std::invalid_argument("nearest_elements: set has " + std::to_string(set.horizon()) +
-                                " points per trajectory, trajectories have " +
-                                std::to_string(trajectories.horizon()));
+    throw InputError("nearest_elements: set has " + std::to_string(set.horizon()) +
+                     " points per trajectory, trajectories have " + std::to_string(trajectories.horizon()));
   }
   const std::size_t n = trajectories.size();
   Nearest out;
@@ -45,16 +44,21 @@ Nearest nearest_elements(const TrajectorySet& set, const TrajectorySet& trajecto
   return out;
 }
 
-std::vector<double> coverage_at(const Nearest& nearest, const std::vector<double>& epsilons_m) {
+std::vector<double> coverage_at(std::span<const double> nearest_distance_m,
+                                const std::vector<double>& epsilons_m) {
   std::vector<double> out;
   out.reserve(epsilons_m.size());
-  const std::size_t n = nearest.distance_m.size();
+  const std::size_t n = nearest_distance_m.size();
   for (double eps : epsilons_m) {
-    const auto covered = std::count_if(nearest.distance_m.begin(), nearest.distance_m.end(),
+    const auto covered = std::count_if(nearest_distance_m.begin(), nearest_distance_m.end(),
                                        [&](double d) { return within(d, eps); });
     out.push_back(n == 0 ? 0.0 : static_cast<double>(covered) / static_cast<double>(n));
   }
   return out;
+}
+
+std::vector<double> coverage_at(const Nearest& nearest, const std::vector<double>& epsilons_m) {
+  return coverage_at(std::span<const double>(nearest.distance_m), epsilons_m);
 }
 
 std::vector<CurvePoint> fixed_cover_curve(const TrajectorySet& candidates,

@@ -4,6 +4,7 @@
 // fraction whose nearest element is within epsilon (float32 comparison, as the cover).
 
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "covernet/trajset/distance.hpp"
@@ -17,12 +18,16 @@ struct Nearest {
 };
 
 // Exhaustive nearest-element search (with early stopping per pair), in parallel.
-// Throws std::invalid_argument when horizons differ or the set is empty.
+// Throws InputError when horizons differ or the set is empty.
 Nearest nearest_elements(const TrajectorySet& set, const TrajectorySet& trajectories,
                          Metric metric, bool show_progress = true);
 
-// Fraction of trajectories whose nearest distance is within each epsilon (0 when there
-// are no trajectories).
+// Fraction of the distances within each epsilon by distance.hpp's `within` (float32: d is
+// covered when float(d) <= float(epsilon), so 2.0000000001 m is within 2 m, as the cover
+// itself decides); 0 when there are no distances.
+std::vector<double> coverage_at(std::span<const double> nearest_distance_m,
+                                const std::vector<double>& epsilons_m);
+// The same for nearest.distance_m.
 std::vector<double> coverage_at(const Nearest& nearest, const std::vector<double>& epsilons_m);
 
 struct CurvePoint {

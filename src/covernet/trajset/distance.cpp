@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
+
+#include "covernet/core/error.hpp"
+#include "covernet/trajset/detail/support.hpp"
 
 namespace covernet::trajset {
 
@@ -38,9 +40,8 @@ double trajectory_distance(std::span<const float> a, std::span<const float> b, M
 double trajectory_distance_bounded(std::span<const float> a, std::span<const float> b,
                                    Metric metric, double bound) {
   if (a.size() != b.size() || a.size() % 2 != 0 || a.empty()) {
-    throw std::invalid_argument("trajectory_distance: trajectories of " +
-                                std::to_string(a.size()) + " and " + std::to_string(b.size()) +
-                                " values");
+    throw InputError("trajectory_distance: trajectories of " + std::to_string(a.size()) + " and " +
+                     std::to_string(b.size()) + " values (2 per point, the same number of points)");
   }
   const std::size_t horizon = a.size() / 2;
   const double t_count = static_cast<double>(horizon);
@@ -80,7 +81,7 @@ double trajectory_distance_bounded(std::span<const float> a, std::span<const flo
 float squared_tolerance(double epsilon_m) {
   const float eps = static_cast<float>(epsilon_m);
   if (!(eps > 0.0f) || !std::isfinite(eps)) {
-    throw std::invalid_argument("squared_tolerance: epsilon must be positive and finite");
+    throw InputError("squared_tolerance: " + detail::invalid_field("epsilon_m", epsilon_m, "must be > 0 and finite as float32"));
   }
   float s = eps * eps;
   constexpr float inf = std::numeric_limits<float>::infinity();

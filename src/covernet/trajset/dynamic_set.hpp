@@ -54,82 +54,16 @@ struct DynamicSet {
 
   std::size_t size() const { return profiles.size() + fixed.size(); }
   std::size_t horizon() const { return model.bicycle.horizon; }
-  // The set for an agent at `speed_mps` (>= 0, finite): [K, T, 2], profiles first.
-  // Throws std::invalid_argument for a negative or non-finite speed.
+  // The set for an agent at `speed_mps` (>= 0, finite; taken as float32 by the rule
+  // above): [K, T, 2], profiles first. Throws InputError for a negative or non-finite
+  // speed, an invalid model or profile, or a fixed part whose horizon is not the model's.
   TrajectorySet materialise(double speed_mps) const;
+
+  // The sets of B agents at once: [B, K, T, 2] float32, C order; slice b is
+  // materialise(speeds_mps[b]) bit for bit. Each profile is integrated once per speed knot
+  // the batch needs (in parallel), not twice per agent. Throws as materialise.
+  std::vector<float> materialise_many(std::span<const float> speeds_mps) const;
 };
-
-// The speed of knot k, m/s (the rule above).
-double knot_speed(std::size_t knot, int knots_per_octave);
-
-// Knot k with knot_speed(k) <= v < knot_speed(k + 1), and the weight of knot k + 1.
-// `speed_mps` >= 0.
-struct SpeedKnot {
-  std::size_t knot = 0;
-  float weight = 0.0f;
-};
-SpeedKnot speed_knot(float speed_mps, int knots_per_octave);
-
-// out[i] = a[i] + w * (b[i] - a[i]) in float32: the materialisation arithmetic.
-inline void interpolate(const float* a, const float* b, float w, float* out, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) out[i] = a[i] + w * (b[i] - a[i]);
-}
-
-// The knot trajectories of profiles at the knots a set of speeds needs, planar
-// (T x values, then T y values) per (profile, knot).
-class ProfileTable {
- public:
-  // Integrates every profile at every knot needed by `speeds_mps` (k and k+1 of each),
-  // in parallel: profiles x knots x T x 8 bytes. Throws std::invalid_argument for an
-  // invalid model or profile, a negative or non-finite speed, or a table over 4 GiB.
-  ProfileTable(const DynamicSetModel& model, const std::vector<ControlProfile>& profiles,
-               std::span<const float> speeds_mps);
-
-  std::size_t profile_count() const { return profile_count_; }
-  std::size_t horizon() const { return horizon_; }
-  const DynamicSetModel& model() const { return model_; }
-  // Planar 2*T floats of `profile` at knot `knot`; the knot must be one the table holds.
-  const float* knot_trajectory(std::size_t profile, std::size_t knot) const {
-    return &values_[(profile * slots_ + static_cast<std::size_t>(slot_of_knot_[knot])) * 2 * horizon_];
-  }
-  bool has_knot(std::size_t knot) const {
-    return knot < slot_of_knot_.size() && slot_of_knot_[knot] >= 0;
-  }
-  double seconds() const { return seconds_; }
-
- private:
-  DynamicSetModel model_;
-  std::size_t profile_count_ = 0;
-  std::size_t horizon_ = 0;
-  std::size_t slots_ = 0;
-  std::vector<std::int32_t> slot_of_knot_;  // knot -> slot, -1 when absent
-  std::vector<float> values_;                 // [profile][slot][2T] planar
-  double seconds_ = 0.0;
-};
-
-// Which candidates each profile covers: profile p covers candidate c when the
-// trajectory p materialises for c's own speed is within epsilon of c (max point-wise
-// L2, float32 as distance.hpp). Compressed rows, candidates ascending per profile.
-struct CoverRelation {
-  std::size_t n_profiles = 0;
-  std::size_t n_candidates = 0;
-  std::vector<std::uint64_t> offsets;     // n_profiles + 1
-  std::vector<std::uint32_t> candidates;  // offsets.back() entries
-  double seconds = 0.0;
-
-  std::span<const std::uint32_t> covered_by(std::size_t profile) const {
-    return {candidates.data() + offsets[profile], candidates.data() + offsets[profile + 1]};
-  }
-};
-
-// The P x N relation: the hot loop. Candidates are grouped by speed knot; each
-// (profile, knot) pair interpolates once per candidate and tests the last point first,
-// then all points four at a time; parallel over profiles (deterministic).
-// Throws std::invalid_argument when sizes disagree (speeds.size() != candidates.size(),
-// horizons differ) or epsilon <= 0.
-CoverRelation profile_cover_relation(const ProfileTable& table, const TrajectorySet& candidates,
-                                     std::span<const float> speeds_mps, double epsilon_m,
-                                     bool show_progress = true);
 
 struct DynamicCoverOptions {
   double epsilon_m = 2.0;  // > 0
@@ -154,14 +88,11 @@ struct DynamicCoverResult {
   double table_seconds = 0.0, relation_seconds = 0.0, greedy_seconds = 0.0, seconds = 0.0;
 };
 
-// Greedy cover of the candidates by profiles: repeatedly the profile that covers the most
-// uncovered candidates, ties to the lowest profile index (the fixed cover's rule).
-DynamicCoverResult greedy_profile_cover(const CoverRelation& relation,
-                                        const DynamicCoverOptions& options);
-
-// Table + relation + greedy. `speeds_mps` holds each candidate's present speed (>= 0).
-// Throws std::invalid_argument for invalid options and InputError for non-finite or
-// negative speeds and non-finite candidates.
+// The pruning: the profile table, the profile x candidate relation, then the greedy over
+// profiles (repeatedly the profile that covers the most uncovered candidates, ties to the
+// lowest profile index, as the fixed cover). `speeds_mps` holds each candidate's present
+// speed (>= 0). Throws InputError for invalid options, non-finite or negative speeds and
+// non-finite candidates.
 DynamicCoverResult prune_profiles(const TrajectorySet& candidates, std::span<const float> speeds_mps,
                                   const std::vector<ControlProfile>& profiles,
                                   const DynamicCoverOptions& options);

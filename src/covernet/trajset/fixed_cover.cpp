@@ -6,22 +6,27 @@
 #include <limits>
 #include <queue>
 #include <random>
-#include <stdexcept>
 
+#include "covernet/core/error.hpp"
 #include "covernet/core/progress.hpp"
-#include "covernet/trajset/neighbor_index.hpp"
+#include "covernet/trajset/detail/neighbor_index.hpp"
+#include "covernet/trajset/detail/support.hpp"
 
 namespace covernet::trajset {
 
+using detail::invalid_field;
+
 std::string FixedCoverOptions::validate() const {
   if (!(epsilon_m > 0.0) || !std::isfinite(epsilon_m)) {
-    return "epsilon_m = " + std::to_string(epsilon_m) + " must be a positive finite distance";
+    return invalid_field("epsilon_m", epsilon_m, "must be > 0 and finite");
   }
-  if (repeats < 1) return "repeats = " + std::to_string(repeats) + " must be >= 1";
+  if (repeats < 1) return invalid_field("repeats", repeats, "must be >= 1");
   return {};
 }
 
 namespace {
+
+using detail::NeighborIndex;
 
 // Per-candidate state below is kept in the index's tree order ("positions"): the
 // neighbours of one candidate sit at nearby positions, so updates stay in cache.
@@ -205,9 +210,7 @@ std::vector<std::size_t> randomized_greedy(const NeighborIndex& index,
 }  // namespace
 
 FixedCoverResult greedy_cover(const TrajectorySet& candidates, const FixedCoverOptions& options) {
-  if (const std::string problem = options.validate(); !problem.empty()) {
-    throw std::invalid_argument("FixedCoverOptions: " + problem);
-  }
+  detail::throw_if_invalid("FixedCoverOptions", options.validate());
   candidates.check_finite("candidates");
   const auto start = std::chrono::steady_clock::now();
   FixedCoverResult result;
@@ -231,9 +234,45 @@ FixedCoverResult greedy_cover(const TrajectorySet& candidates, const FixedCoverO
       progress.update(static_cast<std::uint64_t>(r + 1));
     }
   }
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds = detail::seconds_since(start);
   return result;
+}
+
+SizedCoverResult greedy_cover_of_size(const TrajectorySet& candidates, std::size_t max_size,
+                                      FixedCoverOptions options) {
+  if (max_size < 1) throw InputError("greedy_cover_of_size: " + invalid_field("max_size", max_size, "must be >= 1"));
+  options.epsilon_m = 1.0;  // ignored: checks the other options once, up front
+  detail::throw_if_invalid("FixedCoverOptions", options.validate());
+  candidates.check_finite("candidates");
+  auto cover = [&](double epsilon_m) {
+    options.epsilon_m = epsilon_m;
+    return greedy_cover(candidates, options).chosen;
+  };
+  // The smallest positive float32 tolerance: only identical trajectories are within it.
+  constexpr double kIdenticalOnly = std::numeric_limits<float>::denorm_min();
+  // Every cover fits: the bisection below would end at kIdenticalOnly; go there at once.
+  if (candidates.size() <= max_size) return {cover(kIdenticalOnly), 0.0};
+  double lo = 0.0, hi = 1.0;
+  std::vector<std::size_t> best = cover(hi);
+  while (best.size() > max_size && hi < 200.0) {
+    lo = hi;
+    hi *= 2.0;
+    best = cover(hi);
+  }
+  while (hi - lo > 0.01 * hi) {
+    const double mid = 0.5 * (lo + hi);
+    // lo is still 0 and every epsilon so far fitted, down to kIdenticalOnly (hi): there
+    // is no smaller float32 tolerance.
+    if (!(static_cast<float>(mid) > 0.0f)) return {std::move(best), 0.0};
+    std::vector<std::size_t> c = cover(mid);
+    if (c.size() <= max_size) {
+      hi = mid;
+      best = std::move(c);
+    } else {
+      lo = mid;
+    }
+  }
+  return {std::move(best), hi};
 }
 
 }  // namespace covernet::trajset

@@ -14,8 +14,8 @@
 // proportional to the number of uncovered candidates it covers; repeated `repeats`
 // times, keeping the smallest bag (the first of equal size).
 //
-// Cost: no pair matrix. Each candidate's neighbours are enumerated through a
-// NeighborIndex twice (once to count, once when it gets covered), so memory is O(N)
+// Cost: no pair matrix. Each candidate's neighbours are enumerated through a k-d tree
+// over a few key points (detail/neighbor_index.hpp) twice (once to count, once when it gets covered), so memory is O(N)
 // and time O(N * neighbours-per-query), spread over all cores.
 
 #include <cstddef>
@@ -46,8 +46,28 @@ struct FixedCoverResult {
   double seconds = 0.0;
 };
 
-// Throws std::invalid_argument for invalid options and InputError for candidates with
-// non-finite values (named by index).
+// Throws InputError for invalid options and for candidates with non-finite values (named
+// by index).
 FixedCoverResult greedy_cover(const TrajectorySet& candidates, const FixedCoverOptions& options);
+
+struct SizedCoverResult {
+  std::vector<std::size_t> chosen;  // candidate indices in pick order: greedy_cover at epsilon_m
+  double epsilon_m = 0.0;
+};
+
+// The greedy cover with at most `max_size` (>= 1) elements, at the smallest epsilon (to
+// 1%) that gives one, found by bisection: epsilon starts at 1 m and doubles until the
+// cover fits or epsilon reaches 200 m (so 256 m at most); then, between the last epsilon
+// that did not fit (lo, 0 when 1 m fits) and the first that did (hi), it bisects until
+// hi - lo <= 1% of hi. `chosen` is the cover at hi and `epsilon_m` is hi. The search
+// takes cover sizes to fall as epsilon grows, which greedy covers do nearly but not
+// strictly. Edge cases: when 256 m does not fit either, the cover at 256 m is returned
+// (more than max_size elements); when every epsilon fits (max_size >= the number of
+// distinct candidates, as when max_size >= candidates.size()), the result is the cover in
+// which only identical candidates cover each other, with epsilon_m = 0.
+// options.epsilon_m is ignored; the other options apply to every cover. Throws
+// InputError for max_size = 0, invalid options and non-finite candidates.
+SizedCoverResult greedy_cover_of_size(const TrajectorySet& candidates, std::size_t max_size,
+                                      FixedCoverOptions options);
 
 }  // namespace covernet::trajset

@@ -1,17 +1,17 @@
 #include "covernet/trajset/hybrid_set.hpp"
 
 #include <chrono>
-#include <stdexcept>
 
+#include "covernet/trajset/detail/profile_cover.hpp"
+#include "covernet/trajset/detail/profile_table.hpp"
+#include "covernet/trajset/detail/support.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
 
 namespace covernet::trajset {
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+using detail::seconds_since;
 
 struct FixedPart {
   TrajectorySet set;
@@ -80,11 +80,9 @@ std::vector<HybridCurvePoint> hybrid_cover_curve(const TrajectorySet& candidates
   // Validates speeds and the model once (epsilon of each point checked below).
   for (double eps : epsilons_m) {
     at.dynamic.epsilon_m = eps;
-    if (const std::string p = at.validate(); !p.empty()) {
-      throw std::invalid_argument("HybridSetOptions: " + p);
-    }
+    detail::throw_if_invalid("HybridSetOptions", at.validate());
   }
-  const ProfileTable table(options.dynamic.model, profiles, speeds_mps);
+  const detail::ProfileTable table(options.dynamic.model, profiles, speeds_mps);
   std::vector<HybridCurvePoint> curve;
   for (double eps : epsilons_m) {
     at.dynamic.epsilon_m = eps;
@@ -99,9 +97,9 @@ std::vector<HybridCurvePoint> hybrid_cover_curve(const TrajectorySet& candidates
     point.fixed_seconds = all_fixed.seconds;
 
     const auto hybrid_start = std::chrono::steady_clock::now();
-    const CoverRelation relation =
-        profile_cover_relation(table, candidates, speeds_mps, eps, options.dynamic.show_progress);
-    const DynamicCoverResult cover = greedy_profile_cover(relation, at.dynamic);
+    const detail::CoverRelation relation =
+        detail::profile_cover_relation(table, candidates, speeds_mps, eps, options.dynamic.show_progress);
+    const DynamicCoverResult cover = detail::greedy_profile_cover(relation, at.dynamic);
     const FixedPart part = cover_leftovers(candidates, cover.covered, at);
     point.hybrid_dynamic = cover.chosen.size();
     point.hybrid_fixed = part.set.size();

@@ -10,9 +10,8 @@ namespace covernet::trajset {
 TrajectorySet::TrajectorySet(std::size_t k, std::size_t horizon, std::vector<float> xy)
     : size_(k), horizon_(horizon), xy_(std::move(xy)) {
   if (xy_.size() != k * horizon * 2) {
-    throw std::invalid_argument("TrajectorySet: " + std::to_string(xy_.size()) +
-                                " values cannot be [" + std::to_string(k) + ", " +
-                                std::to_string(horizon) + ", 2]");
+    throw InputError("TrajectorySet: " + std::to_string(xy_.size()) + " values cannot be [" +
+                     std::to_string(k) + ", " + std::to_string(horizon) + ", 2]");
   }
 }
 

@@ -14,7 +14,7 @@ namespace covernet::trajset {
 class TrajectorySet {
  public:
   TrajectorySet() = default;
-  // `xy` holds k * horizon * 2 floats. Throws std::invalid_argument when it does not.
+  // `xy` holds k * horizon * 2 floats. Throws InputError when it does not.
   TrajectorySet(std::size_t k, std::size_t horizon, std::vector<float> xy);
 
   std::size_t size() const { return size_; }

@@ -1,3 +1,4 @@
+#include "covernet/core/error.hpp"
 #include "covernet/viz/plot.hpp"
 
 #include <algorithm>
@@ -21,7 +22,7 @@ std::string LinePlotOptions::validate() const {
 
 Canvas draw_line_plot(const std::vector<LineSeries>& series, const LinePlotOptions& options) {
   if (const std::string p = options.validate(); !p.empty()) {
-    throw std::invalid_argument("LinePlotOptions: " + p);
+    throw InputError("LinePlotOptions." + p);
   }
   auto y_value = [&](double y) { return options.log_y ? std::log10(y) : y; };
   auto usable = [&](double x, double y) {

@@ -1,3 +1,4 @@
+#include "covernet/core/error.hpp"
 #include "covernet/viz/trajset_picture.hpp"
 
 #include <algorithm>
@@ -19,7 +20,7 @@ std::string TrajectoryPictureOptions::validate() const {
 Canvas draw_trajectory_sets(const std::vector<TrajectoryGroup>& groups,
                             const TrajectoryPictureOptions& options) {
   if (const std::string p = options.validate(); !p.empty()) {
-    throw std::invalid_argument("TrajectoryPictureOptions: " + p);
+    throw InputError("TrajectoryPictureOptions." + p);
   }
   double x_lo = 0.0, x_hi = 0.0, y_lo = 0.0, y_hi = 0.0;  // the origin is always in view
   std::size_t total = 0;

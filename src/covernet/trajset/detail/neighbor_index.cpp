@@ -1,13 +1,14 @@
-#include "covernet/trajset/neighbor_index.hpp"
+#include "covernet/trajset/detail/neighbor_index.hpp"
 
 #include <algorithm>
 #include <limits>
 #include <numeric>
-#include <stdexcept>
+#include <string>
 
+#include "covernet/core/error.hpp"
 #include "covernet/trajset/distance.hpp"
 
-namespace covernet::trajset {
+namespace covernet::trajset::detail {
 
 namespace {
 constexpr std::uint32_t kLeafSize = 24;
@@ -20,7 +21,8 @@ NeighborIndex::NeighborIndex(const TrajectorySet& set, double epsilon_m)
       squared_tolerance_(squared_tolerance(epsilon_m)),
       original_(set.values()) {
   if (set.size() > std::numeric_limits<std::uint32_t>::max() / 2) {
-    throw std::invalid_argument("NeighborIndex: too many trajectories");
+    throw InputError("NeighborIndex: " + std::to_string(set.size()) + " trajectories: more than " +
+                     std::to_string(std::numeric_limits<std::uint32_t>::max() / 2));
   }
   if (set.empty()) return;
   // Key points spread over the horizon, the last one first (it separates most); short
@@ -105,4 +107,4 @@ std::uint32_t NeighborIndex::build(std::uint32_t begin, std::uint32_t end) {
   return id;
 }
 
-}  // namespace covernet::trajset
+}  // namespace covernet::trajset::detail

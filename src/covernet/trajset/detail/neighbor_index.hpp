@@ -18,7 +18,7 @@
 
 #include "covernet/trajset/trajectory_set.hpp"
 
-namespace covernet::trajset {
+namespace covernet::trajset::detail {
 
 class NeighborIndex {
  public:
@@ -168,4 +168,4 @@ inline bool NeighborIndex::within_exact(const float* qx, const float* qy,
   return outside == 0;
 }
 
-}  // namespace covernet::trajset
+}  // namespace covernet::trajset::detail

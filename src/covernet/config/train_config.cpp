@@ -1,0 +1,175 @@
+#include "covernet/config/train_config.hpp"
+
+#include <cmath>
+
+#include "covernet/core/error.hpp"
+#include "covernet/io/json_file.hpp"
+
+namespace covernet::config {
+
+using nlohmann::json;
+
+namespace {
+
+std::string bad(const std::string& field, const std::string& value, const std::string& rule) {
+  return field + " = " + value + ": " + rule;
+}
+
+void read_raster_fields(ObjectReader& r, raster::RasterOptions& o) {
+  // The file's spellings predate the unit-suffixed names of RasterOptions; kept so that
+  // users' configs keep working.
+  r.number("resolution_m", o.resolution_m_per_px);
+  r.number("meters_ahead", o.ahead_m);
+  r.number("meters_behind", o.behind_m);
+  r.number("meters_left", o.left_m);
+  r.number("meters_right", o.right_m);
+  r.number("history_s", o.history_s);
+  std::string fade(raster::fade_mode_name(o.fade));
+  r.string("fade", fade);
+  const auto mode = raster::parse_fade_mode(fade);
+  if (!mode) r.fail("fade", "'" + io::cut_for_message(fade) + "' is not one of value, saturation");
+  o.fade = *mode;
+  r.boolean("devkit_parity", o.devkit_parity);
+}
+
+void read_lr_drop_epochs(ObjectReader& r, std::vector<int>& out) {
+  // Epochs are ints: anything beyond one (which get<int> would wrap) is refused.
+  r.integers("lr_drop_epochs", out, -1000000, 1000000, /*distinct=*/false);
+}
+
+}  // namespace
+
+std::string TrainConfig::validate_optimisation() const {
+  if (!(lr > 0.0) || !std::isfinite(lr)) return bad("optimizer.lr", std::to_string(lr), "must be > 0");
+  if (!(momentum >= 0.0 && momentum < 1.0)) {
+    return bad("optimizer.momentum", std::to_string(momentum), "must be in [0, 1)");
+  }
+  if (!(weight_decay >= 0.0) || !std::isfinite(weight_decay)) {
+    return bad("optimizer.weight_decay", std::to_string(weight_decay), "must be >= 0");
+  }
+  if (!(lr_drop_factor > 0.0 && lr_drop_factor <= 1.0)) {
+    return bad("schedule.lr_drop_factor", std::to_string(lr_drop_factor), "must be in (0, 1]");
+  }
+  for (std::size_t i = 0; i < lr_drop_epochs.size(); ++i) {
+    const int e = lr_drop_epochs[i];
+    const std::string field = "schedule.lr_drop_epochs[" + std::to_string(i) + "]";
+    if (e < 1 || e >= epochs) {
+      return bad(field, std::to_string(e), "must be in [1, epochs - 1] (the lr drops after that many epochs)");
+    }
+    if (i > 0 && e <= lr_drop_epochs[i - 1]) return bad(field, std::to_string(e), "must be increasing");
+  }
+  if (batch_size < 1) return bad("batch_size", std::to_string(batch_size), "must be >= 1");
+  if (epochs < 1) return bad("epochs", std::to_string(epochs), "must be >= 1");
+  if (threads < 0) return bad("threads", std::to_string(threads), "must be >= 0 (0: all cores)");
+  if (loader_threads < 0) return bad("loader_threads", std::to_string(loader_threads), "must be >= 0 (0: all cores)");
+  if (checkpoint_every_steps < 0) {
+    return bad("checkpoint_every_steps", std::to_string(checkpoint_every_steps), "must be >= 0 (0: epoch end only)");
+  }
+  return "";
+}
+
+std::string TrainConfig::validate() const {
+  if (std::string problem = validate_optimisation(); !problem.empty()) return problem;
+  if (std::string problem = model.validate(); !problem.empty()) return "model." + problem;
+  if (std::string problem = raster.validate(); !problem.empty()) return "raster." + problem;
+  if (raster.rows() != model.input_rows || raster.cols() != model.input_cols) {
+    return "model.input_rows/input_cols = " + std::to_string(model.input_rows) + " x " +
+           std::to_string(model.input_cols) + ": must equal the raster's size " + std::to_string(raster.rows()) +
+           " x " + std::to_string(raster.cols()) + " ((ahead + behind) / resolution x (left + right) / resolution)";
+  }
+  return "";
+}
+
+void read_train_fields(ObjectReader& top, TrainConfig& c) {
+  if (auto model = top.object("model")) {
+    read_model_fields(*model, c.model);
+    model->finish();
+  }
+  if (auto data = top.object("data")) {
+    data->path("dataroot", c.dataroot);
+    data->string("version", c.version);
+    data->string("train_split", c.train_split);
+    data->string("val_split", c.val_split);
+    data->integer("max_train_samples", c.max_train_samples);
+    data->integer("max_val_samples", c.max_val_samples);
+    data->finish();
+  }
+  if (auto raster = top.object("raster")) {
+    read_raster_fields(*raster, c.raster);
+    raster->finish();
+  }
+  if (top.has("optimizer") && top.has("optimiser")) top.fail("optimiser", "both 'optimizer' and 'optimiser' given; keep one");
+  auto optimizer = top.has("optimiser") ? top.object("optimiser") : top.object("optimizer");
+  if (optimizer) {
+    optimizer->enumeration("name", c.optimizer);
+    optimizer->number("lr", c.lr);
+    optimizer->number("momentum", c.momentum);
+    optimizer->number("weight_decay", c.weight_decay);
+    optimizer->finish();
+  }
+  if (auto schedule = top.object("schedule")) {
+    read_lr_drop_epochs(*schedule, c.lr_drop_epochs);
+    schedule->number("lr_drop_factor", c.lr_drop_factor);
+    schedule->finish();
+  }
+  top.integer("batch_size", c.batch_size);
+  top.integer("epochs", c.epochs);
+  top.integer("seed", c.seed);
+  top.integer("threads", c.threads);
+  top.integer("loader_threads", c.loader_threads);
+  top.integer("checkpoint_every_steps", c.checkpoint_every_steps);
+}
+
+TrainConfig parse_train_config(const json& j, const std::string& where) {
+  ObjectReader top(j, where);
+  top.require("model", "the model's object, docs/training.md");
+  TrainConfig c;
+  read_train_fields(top, c);
+  top.finish();
+  if (std::string problem = c.validate(); !problem.empty()) top.fail("", problem);
+  return c;
+}
+
+TrainConfig load_train_config(const std::filesystem::path& path) {
+  return parse_train_config(io::read_json_file(path), path.string());
+}
+
+json to_json(const TrainConfig& c) {
+  const raster::RasterOptions& r = c.raster;
+  return {{"model", to_json(c.model)},
+          {"data",
+           {{"dataroot", c.dataroot.string()},
+            {"version", c.version},
+            {"train_split", c.train_split},
+            {"val_split", c.val_split},
+            {"max_train_samples", c.max_train_samples},
+            {"max_val_samples", c.max_val_samples}}},
+          {"raster",
+           {{"resolution_m", r.resolution_m_per_px},
+            {"meters_ahead", r.ahead_m},
+            {"meters_behind", r.behind_m},
+            {"meters_left", r.left_m},
+            {"meters_right", r.right_m},
+            {"history_s", r.history_s},
+            {"fade", std::string(raster::fade_mode_name(r.fade))},
+            {"devkit_parity", r.devkit_parity}}},
+          {"optimizer",
+           {{"name", name(c.optimizer)}, {"lr", c.lr}, {"momentum", c.momentum}, {"weight_decay", c.weight_decay}}},
+          {"schedule", {{"lr_drop_epochs", c.lr_drop_epochs}, {"lr_drop_factor", c.lr_drop_factor}}},
+          {"batch_size", c.batch_size},
+          {"epochs", c.epochs},
+          {"seed", c.seed},
+          {"threads", c.threads},
+          {"loader_threads", c.loader_threads},
+          {"checkpoint_every_steps", c.checkpoint_every_steps}};
+}
+
+double learning_rate(const TrainConfig& config, int epoch) {
+  double lr = config.lr;
+  for (int drop : config.lr_drop_epochs) {
+    if (drop <= epoch) lr *= config.lr_drop_factor;
+  }
+  return lr;
+}
+
+}  // namespace covernet::config

@@ -1,0 +1,62 @@
+#pragma once
+// The training config (`covernet train --config`, and each learned model of an
+// experiment): one JSON object, docs/training.md. Torch-free: it loads and validates in
+// any build, so that a typo fails at once, not when a training stage starts.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "covernet/config/json_reader.hpp"
+#include "covernet/config/kinds.hpp"
+#include "covernet/config/model_config.hpp"
+#include "covernet/raster/raster_options.hpp"
+
+namespace covernet::config {
+
+struct TrainConfig {
+  ModelConfig model;
+  // data
+  std::filesystem::path dataroot;
+  std::string version = "v1.0-trainval";
+  std::string train_split = "train", val_split = "val";
+  std::size_t max_train_samples = 0, max_val_samples = 0;  // 0: all
+  raster::RasterOptions raster;
+  // optimisation
+  Optimizer optimizer = Optimizer::kSgd;
+  double lr = 1e-4, momentum = 0.9, weight_decay = 5e-4;
+  std::vector<int> lr_drop_epochs;  // lr *= lr_drop_factor at each
+  double lr_drop_factor = 0.1;
+  int batch_size = 64, epochs = 20;
+  std::uint64_t seed = 0;
+  int threads = 0, loader_threads = 0;  // 0: all cores
+  int checkpoint_every_steps = 0;       // 0: only at epoch end
+
+  // The rules of the optimisation and schedule fields: "<field> = <value>: <rule>", empty
+  // when valid (the field spelt as in the file: "optimizer.lr").
+  std::string validate_optimisation() const;
+  // Everything: validate_optimisation(), the model's and the raster's rules, and the
+  // model's input size equal to the raster's.
+  std::string validate() const;
+};
+
+// The fields of `reader`'s object laid over `config`: absent keys keep its values, so a
+// partial object (an experiment's training defaults, a model's overrides) overlays a
+// base. Strict (json_reader.hpp); does not validate.
+void read_train_fields(ObjectReader& reader, TrainConfig& config);
+
+// A whole training config: "model" required, defaults for the rest, validate().
+TrainConfig parse_train_config(const nlohmann::json& j, const std::string& where);
+TrainConfig load_train_config(const std::filesystem::path& path);
+// Every field (the inverse of parse_train_config; checkpoints store it).
+nlohmann::json to_json(const TrainConfig& config);
+
+// The lr of epoch `epoch` (0-based): lr times lr_drop_factor for every entry of
+// lr_drop_epochs <= epoch (a drop at E applies from the (E+1)-th epoch on, after E epochs).
+double learning_rate(const TrainConfig& config, int epoch);
+
+}  // namespace covernet::config
