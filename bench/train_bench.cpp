@@ -113,7 +113,7 @@ json loader_rate(const data::nuscenes::Tables& tables, int size, int threads) {
   // Warm the map index (built on first use) outside the measurement.
   std::vector<std::uint8_t> warm(static_cast<std::size_t>(o.rows) * o.cols * 3);
   render(split.samples.front(), warm);
-  const auto jobs = train::epoch_batches(split.samples.size(), 8, 0, 0, true, true);
+  const auto jobs = train::epoch_batches(split.samples.size(), 8, 0, 0, {.shuffle = true, .drop_last = true});
   const auto t0 = Clock::now();
   train::BatchLoader loader(split.samples, render, jobs, o);
   std::size_t n = 0;

@@ -70,7 +70,7 @@ TEST(CheckpointFuzz, ADamagedArchiveUnderAValidCrcIsAnInputError) {
   fuzz::run({payload}, fuzz::scaled(300), 42,
             {"checkpoint_payload", target.string(), {"archive", "checkpoint meta", "weights", "config"}, false},
             [&](const std::string& input) {
-              write_checkpoint_file(target, input, false);
+              write_checkpoint_file(target, input, {.keep_previous = false});
               const LoadedModel m = load_checkpoint_model(target, testing::make_tiny_model);
               // What loads must be usable: a forward pass on one raster.
               torch::NoGradGuard no_grad;

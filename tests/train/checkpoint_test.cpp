@@ -94,11 +94,11 @@ TEST(ZipArchive, AcceptsLibtorchArchivesAndCatchesAChangedTensorByte) {
 TEST(CheckpointFile, RoundTripsAndKeepsThePreviousFile) {
   const auto dir = covernet::testing::temp_dir("ckpt_roundtrip");
   const fs::path path = dir / "last.pt";
-  write_checkpoint_file(path, "first payload", true);
+  write_checkpoint_file(path, "first payload", {.keep_previous = true});
   EXPECT_EQ(read_checkpoint_file(path), "first payload");
   EXPECT_EQ(fs::file_size(path), kCheckpointHeaderBytes + 13);
   EXPECT_FALSE(fs::exists(dir / "last.pt.prev"));
-  write_checkpoint_file(path, std::string("second\0payload", 14), true);
+  write_checkpoint_file(path, std::string("second\0payload", 14), {.keep_previous = true});
   EXPECT_EQ(read_checkpoint_file(path), std::string("second\0payload", 14));
   EXPECT_EQ(read_checkpoint_file(dir / "last.pt.prev"), "first payload");
   EXPECT_FALSE(fs::exists(dir / "last.pt.tmp"));
@@ -113,7 +113,7 @@ TEST(CheckpointFile, DetectsTruncationAndCorruption) {
   const auto dir = covernet::testing::temp_dir("ckpt_corrupt");
   const fs::path path = dir / "c.pt";
   const std::string payload(1000, 'x');
-  write_checkpoint_file(path, payload, false);
+  write_checkpoint_file(path, payload, {.keep_previous = false});
   std::string bytes = io::read_file(path);
 
   io::write_text_atomic(path, bytes.substr(0, 700));
@@ -138,8 +138,8 @@ TEST(FindCheckpoint, FallsBackToThePreviousWhenTheNewestIsDamaged) {
   const auto dir = covernet::testing::temp_dir("ckpt_find");
   const fs::path path = dir / "last.pt";
   EXPECT_FALSE(find_checkpoint(path).has_value());
-  write_checkpoint_file(path, "older", true);
-  write_checkpoint_file(path, "newer", true);
+  write_checkpoint_file(path, "older", {.keep_previous = true});
+  write_checkpoint_file(path, "newer", {.keep_previous = true});
   auto found = find_checkpoint(path);
   ASSERT_TRUE(found);
   EXPECT_EQ(found->payload, "newer");
@@ -172,10 +172,10 @@ TEST(FindCheckpoint, FallsBackToThePreviousWhenTheNewestIsDamaged) {
 TEST(CheckpointFile, AFailedWriteLeavesTheOldFile) {
   const auto dir = covernet::testing::temp_dir("ckpt_fail");
   const fs::path path = dir / "last.pt";
-  write_checkpoint_file(path, "kept", true);
+  write_checkpoint_file(path, "kept", {.keep_previous = true});
   // A full disk: the temporary is /dev/full, where every write fails with ENOSPC.
   fs::create_symlink("/dev/full", dir / "last.pt.tmp");
-  const std::string e = error_of([&] { write_checkpoint_file(path, "new", true); });
+  const std::string e = error_of([&] { write_checkpoint_file(path, "new", {.keep_previous = true}); });
   EXPECT_NE(e.find("disk full"), std::string::npos) << e;
   EXPECT_EQ(read_checkpoint_file(path), "kept");
   EXPECT_FALSE(fs::exists(dir / "last.pt.prev"));

@@ -46,12 +46,12 @@ TEST(EpochOrder, IsAPermutationThatDependsOnSeedAndEpoch) {
 TEST(EpochBatches, RankSlicesTileTheGlobalBatch) {
   // 10 samples, batch 4, drop_last: two global batches of the epoch's order.
   const auto order = epoch_order(10, 5, 2);
-  const auto global = epoch_batches(10, 4, 5, 2, true, true);
+  const auto global = epoch_batches(10, 4, 5, 2, {.shuffle = true, .drop_last = true});
   ASSERT_EQ(global.size(), 2u);
   EXPECT_EQ(global[0], std::vector<std::size_t>(order.begin(), order.begin() + 4));
   EXPECT_EQ(global[1], std::vector<std::size_t>(order.begin() + 4, order.begin() + 8));
-  const auto r0 = epoch_batches(10, 4, 5, 2, true, true, 0, 2);
-  const auto r1 = epoch_batches(10, 4, 5, 2, true, true, 1, 2);
+  const auto r0 = epoch_batches(10, 4, 5, 2, {.shuffle = true, .drop_last = true, .rank = 0, .world_size = 2});
+  const auto r1 = epoch_batches(10, 4, 5, 2, {.shuffle = true, .drop_last = true, .rank = 1, .world_size = 2});
   ASSERT_EQ(r0.size(), 2u);
   ASSERT_EQ(r1.size(), 2u);
   for (int b = 0; b < 2; ++b) {
@@ -59,10 +59,11 @@ TEST(EpochBatches, RankSlicesTileTheGlobalBatch) {
     EXPECT_EQ(r1[b], std::vector<std::size_t>(global[b].begin() + 2, global[b].end()));
   }
   // Without drop_last the partial batch stays; without shuffle the order is 0..n-1.
-  const auto plain = epoch_batches(10, 4, 5, 2, false, false);
+  const auto plain = epoch_batches(10, 4, 5, 2, {.shuffle = false, .drop_last = false});
   ASSERT_EQ(plain.size(), 3u);
   EXPECT_EQ(plain[2], (std::vector<std::size_t>{8, 9}));
-  EXPECT_THROW(epoch_batches(10, 3, 5, 0, true, true, 0, 2), std::invalid_argument);
+  EXPECT_THROW((epoch_batches(10, 3, 5, 0, {.shuffle = true, .drop_last = true, .rank = 0, .world_size = 2})),
+               std::invalid_argument);
 }
 
 TEST(ModelState, FollowsTheNanPolicy) {
@@ -90,7 +91,7 @@ TEST(RgbToChw, SplitsChannelsAndScalesTo01) {
 TEST(BatchLoader, BuildsBatchesInJobOrderWhateverTheThreadCount) {
   const auto samples = testing::synthetic_samples(20, 1);
   const int rows = 4, cols = 5, horizon = 12;
-  const auto jobs = epoch_batches(samples.size(), 3, 9, 0, true, false);
+  const auto jobs = epoch_batches(samples.size(), 3, 9, 0, {.shuffle = true, .drop_last = false});
   std::vector<std::vector<float>> first_images;
   for (int threads : {1, 3}) {
     LoaderOptions o;
@@ -135,7 +136,7 @@ TEST(BatchLoader, PrefetchIsBounded) {
   const auto samples = testing::synthetic_samples(40, 2);
   std::atomic<int> rendered{0};
   RenderFn render = [&](const data::AgentSample&, std::span<std::uint8_t>) { ++rendered; };
-  const auto jobs = epoch_batches(samples.size(), 2, 1, 0, false, true);  // 20 batches of 2
+  const auto jobs = epoch_batches(samples.size(), 2, 1, 0, {.shuffle = false, .drop_last = true});  // 20 batches of 2
   LoaderOptions o;
   o.rows = 2;
   o.cols = 2;
@@ -158,7 +159,7 @@ TEST(BatchLoader, RethrowsAWorkersError) {
   o.cols = 2;
   o.threads = 2;
   BatchLoader loader(samples, [](const data::AgentSample&, std::span<std::uint8_t>) {},
-                     epoch_batches(6, 2, 0, 0, false, true), o);
+                     epoch_batches(6, 2, 0, 0, {.shuffle = false, .drop_last = true}), o);
   try {
     while (loader.next()) {
     }

@@ -187,7 +187,8 @@ TEST(Trainer, RefusesToOverwriteARunAndToResumeWithAnotherConfig) {
   c.epochs = 1;
   train_on(c, tiny_inputs(), dir, run(false), quiet());
   const std::string e = error_of([&] { train_on(c, tiny_inputs(), dir, run(false), quiet()); });
-  EXPECT_NE(e.find("pass --resume"), std::string::npos) << e;
+  EXPECT_NE(e.find("already holds a training run (last.pt): resume it"), std::string::npos) << e;
+  EXPECT_EQ(e.find("--"), std::string::npos) << "a library message names no CLI flag: " << e;
   TrainConfig other = c;
   other.lr = 0.5;
   const std::string d = error_of([&] { train_on(other, tiny_inputs(), dir, run(true), quiet()); });

@@ -46,6 +46,9 @@ int run_experiment_command(const ExperimentArgs& a) {
       throw InputError("--only: '" + name + "' is not a model of " + a.config + " (" + list + ")");
     }
   }
+  if (config.data.source == experiment::DataSource::kNuScenes && config.data.dataroot.empty() && a.dataroot.empty()) {
+    throw InputError(located(a.config, "data.dataroot: not given (put it in the config or pass --dataroot)"));
+  }
   options.show_progress = !a.quiet;
   options.distributed = distributed_env_from_environment();
   options.follower_wait_s = experiment_follower_wait_s();

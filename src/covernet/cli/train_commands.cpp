@@ -4,6 +4,7 @@
 // sets them). Progress on stderr; the last stdout line is a JSON summary (rank 0 only).
 
 #include <chrono>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "covernet/cli/commands.hpp"
@@ -29,6 +30,13 @@ int run_train(const TrainArgs& a) {
   options.resume = a.resume;
   options.distributed = distributed_env_from_environment();
   const train::DistributedEnv& env = options.distributed;
+  std::error_code ec;
+  const std::filesystem::path last = std::filesystem::path(a.out) / "last.pt";
+  if (env.is_main() && !a.resume &&
+      (std::filesystem::exists(last, ec) || std::filesystem::exists(std::filesystem::path(last).concat(".prev"), ec))) {
+    throw InputError(located(a.out, "already holds a training run (last.pt); pass --resume to continue it, or "
+                                    "choose an empty RUN_DIR"));
+  }
   train::set_compute_threads(config.threads);
   const train::TrainResult r = train::train(config, a.out, options);
   if (env.is_main()) {

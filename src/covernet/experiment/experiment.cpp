@@ -204,7 +204,7 @@ void Experiment::stage_data() {
   } else {
     fs::path root = options_.dataroot_override.empty() ? d.dataroot : options_.dataroot_override;
     if (root.empty()) {
-      throw InputError(located(config_.source, "data.dataroot: not given (put it in the config or pass --dataroot)"));
+      throw InputError(located(config_.source, "data.dataroot: not given (put it in the config, or give the experiment a dataroot)"));
     }
     if (!fs::is_directory(root / d.version)) {
       throw InputError(located(config_.source, "data: dataroot " + root.string() + " has no table folder " +

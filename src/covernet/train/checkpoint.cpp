@@ -82,7 +82,8 @@ std::uint32_t crc32(std::span<const std::uint8_t> bytes, std::uint32_t crc) {
   return static_cast<std::uint32_t>(c);
 }
 
-void write_checkpoint_file(const fs::path& path, const std::string& payload, bool keep_previous) {
+void write_checkpoint_file(const fs::path& path, const std::string& payload, const CheckpointWriteOptions& options) {
+  const bool keep_previous = options.keep_previous;
   std::string header(kCheckpointHeaderBytes, '\0');
   std::memcpy(header.data(), kMagic, sizeof kMagic);
   put_u32(header, 8, kVersion);

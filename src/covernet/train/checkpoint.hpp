@@ -31,11 +31,14 @@ inline std::uint32_t crc32(const std::string& bytes) {
 
 inline constexpr std::size_t kCheckpointHeaderBytes = 32;
 
-// Writes header + payload atomically to `path`. With keep_previous, an existing `path`
-// is first renamed to `path`.prev. Throws InputError naming the file on failure (a full
-// disk leaves `path` as it was).
+struct CheckpointWriteOptions {
+  bool keep_previous = false;  // rename an existing `path` to `path`.prev first (last.pt's fallback)
+};
+
+// Writes header + payload atomically to `path`. Throws InputError naming the file on
+// failure (a full disk leaves `path` as it was).
 void write_checkpoint_file(const std::filesystem::path& path, const std::string& payload,
-                           bool keep_previous);
+                           const CheckpointWriteOptions& options = {});
 
 // The payload of a checkpoint file after checking its header and CRC. Throws InputError
 // naming the file and what is wrong (missing, truncated at byte N of M, bad magic, CRC

@@ -174,8 +174,8 @@ std::vector<std::size_t> epoch_order(std::size_t n, std::uint64_t seed, int epoc
 }
 
 std::vector<std::vector<std::size_t>> epoch_batches(std::size_t n, int batch_size, std::uint64_t seed,
-                                                    int epoch, bool shuffle, bool drop_last, int rank,
-                                                    int world_size) {
+                                                    int epoch, const EpochBatchOptions& options) {
+  const auto [shuffle, drop_last, rank, world_size] = options;
   if (batch_size < 1 || world_size < 1 || rank < 0 || rank >= world_size || batch_size % world_size != 0) {
     throw std::invalid_argument("epoch_batches: batch " + std::to_string(batch_size) + ", rank " +
                                 std::to_string(rank) + " of " + std::to_string(world_size) +

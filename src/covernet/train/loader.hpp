@@ -104,13 +104,17 @@ class BatchLoader {
 // recomputed, not stored, on resume.
 std::vector<std::size_t> epoch_order(std::size_t n, std::uint64_t seed, int epoch);
 
+struct EpochBatchOptions {
+  bool shuffle = true;    // false: the order is 0..n-1
+  bool drop_last = true;  // drop the last partial global batch
+  int rank = 0, world_size = 1;
+};
+
 // The batches of one epoch for one rank: the epoch's order cut into global batches of
-// `batch_size` (the last partial batch dropped when drop_last), each split into
-// `world_size` equal consecutive slices of which rank `rank` keeps its own.
-// batch_size must be a multiple of world_size. With shuffle false the order is 0..n-1.
+// `batch_size`, each split into `world_size` equal consecutive slices of which rank `rank`
+// keeps its own. batch_size must be a multiple of world_size.
 std::vector<std::vector<std::size_t>> epoch_batches(std::size_t n, int batch_size, std::uint64_t seed,
-                                                    int epoch, bool shuffle, bool drop_last,
-                                                    int rank = 0, int world_size = 1);
+                                                    int epoch, const EpochBatchOptions& options = {});
 
 // The samples training reads: data/nuscenes/split_samples.hpp.
 using data::nuscenes::load_split_samples;

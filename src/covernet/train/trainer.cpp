@@ -307,7 +307,7 @@ struct Run {
                 {"world_size", env().world_size}};
   }
   void save_last(const RunState& s) {
-    if (main) write_checkpoint_file(last_path, checkpoint_payload(*net, *optimizer, meta(s)), true);
+    if (main) write_checkpoint_file(last_path, checkpoint_payload(*net, *optimizer, meta(s)), {.keep_previous = true});
   }
   bool stop_requested() const { return hooks.stop_after_steps > 0 && steps_this_call >= hooks.stop_after_steps; }
   TrainResult result() const {
@@ -396,8 +396,8 @@ void start_run(Run& run, const fs::path& run_dir) {
   if (run.options.resume) {
     resumed = resume_from_checkpoint(run);
   } else if (run.main && (fs::exists(run.last_path, ec) || fs::exists(fs::path(run.last_path).concat(".prev"), ec))) {
-    throw InputError(located(run_dir.string(), "already holds a training run (last.pt); pass --resume to continue "
-                                               "it, or choose an empty RUN_DIR"));
+    throw InputError(located(run_dir.string(), "already holds a training run (last.pt): resume it, or choose an "
+                                               "empty RUN_DIR"));
   }
   if (!run.main) {
     // Each rank draws its own model randomness (e.g. MTP's random tie-breaks).
@@ -465,8 +465,9 @@ EpochWork train_epoch(Run& run, Communicator& comm, ProgressLine& progress, cons
   EpochWork work;
   work.lr = learning_rate(c, epoch);
   set_lr(*run.optimizer, work.lr);
-  auto jobs = epoch_batches(run.inputs.train_samples.size(), c.batch_size, c.seed, epoch, /*shuffle=*/true,
-                            /*drop_last=*/true, run.env().rank, run.env().world_size);
+  auto jobs = epoch_batches(run.inputs.train_samples.size(), c.batch_size, c.seed, epoch,
+                            {.shuffle = true, .drop_last = true, .rank = run.env().rank,
+                             .world_size = run.env().world_size});
   jobs.erase(jobs.begin(), jobs.begin() + std::min<std::int64_t>(run.state.step_in_epoch, jobs.size()));
   BatchLoader loader(run.inputs.train_samples, run.inputs.render, std::move(jobs), loader_options);
   run.net->train();
@@ -523,7 +524,8 @@ void finish_epoch(Run& run, const EpochWork& work, int epoch, Clock::time_point 
     next.best_epoch = epoch + 1;
     next.best_metric_name = val.done ? "val_minADE_5" : "train_loss";
     next.best_val_min_ade_5 = val.done ? val.min_ade_5 : 0.0;
-    write_checkpoint_file(run.best_path, checkpoint_payload(*run.net, *run.optimizer, run.meta(next)), false);
+    write_checkpoint_file(run.best_path, checkpoint_payload(*run.net, *run.optimizer, run.meta(next)),
+                          {.keep_previous = false});
   }
   if (run.main) {
     const double epoch_s = seconds_since(epoch_start);
