@@ -180,6 +180,16 @@ TEST(ModelTrajectorySet, DynamicSetMaterialisedPerAgentSpeed) {
   EXPECT_EQ(two.size(), 2);
   EXPECT_TRUE(torch::equal(two.for_batch(state, torch::kCPU), batch.narrow(1, 0, 2)));
   EXPECT_THROW(set.materialise(-1.0f), InputError);
+  // -0.0 is the speed 0 (it passes the >= 0 check): one row for both, in any order, on a
+  // fresh set (the rows are cached by bit pattern).
+  const auto zeros = ModelTrajectorySet::load(dir / "dyn.json", 12, 0);
+  auto signed_zero = torch::zeros({2, kStateDim});
+  signed_zero[0][0] = -0.0f, signed_zero[0][3] = 1.0f;
+  signed_zero[1][0] = 0.0f, signed_zero[1][3] = 1.0f;
+  const auto zero_rows = zeros.for_batch(signed_zero, torch::kCPU);
+  ASSERT_EQ(zero_rows.sizes().vec(), (std::vector<std::int64_t>{2, 3, 12, 2}));
+  EXPECT_TRUE(torch::equal(zero_rows[0], zero_rows[1]));
+  EXPECT_TRUE(torch::equal(zero_rows[1], batch[2]));  // the unknown speed: 0 by the policy
   std::filesystem::remove_all(dir);
 }
 

@@ -169,7 +169,9 @@ torch::Tensor ModelTrajectorySet::for_batch(const torch::Tensor& state, const to
   const std::int64_t batch = state.size(0);
   if (!dynamic_) return fixed_.to(device).unsqueeze(0).expand({batch, size_, horizon_, 2});
   const torch::Tensor speeds_t = state.detach().to(torch::kCPU, torch::kFloat32).select(1, 0).contiguous();
-  const float* speeds = speeds_t.data_ptr<float>();
+  // Cached by bit pattern, -0.0 taken as +0.0 (they are the same speed and must share a row).
+  std::vector<float> speeds(speeds_t.data_ptr<float>(), speeds_t.data_ptr<float>() + batch);
+  for (float& v : speeds) v = v == 0.0f ? 0.0f : v;
   std::vector<torch::Tensor> rows(static_cast<std::size_t>(batch));
   std::vector<float> missing;  // speeds not cached yet, each once
   {
