@@ -193,12 +193,27 @@ TEST_F(DynamicCli, DynamicHybridExpand) {
   for (double v : nearest) covered += trajset::within(v, 2.0);
   EXPECT_EQ(covered, ds.at("covered").get<std::size_t>());
 
-  const auto h = run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --out " + path("hyb.json"));
+  // The paper's order: the profile greedy of `dynamic`, then a fixed cover of the rest.
+  const auto h = run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --order profiles-first --out " +
+                     path("hyb.json"));
   ASSERT_EQ(h.exit_code, 0) << h.err;
   const json hs = json::parse(h.last_line());
   EXPECT_EQ(hs.at("coverage"), 1.0);
+  EXPECT_EQ(hs.at("built_by"), "profiles-first");
   EXPECT_EQ(hs.at("k"), hs.at("k_dynamic").get<std::size_t>() + hs.at("k_fixed").get<std::size_t>());
   EXPECT_EQ(hs.at("k_dynamic"), ds.at("k"));  // the same greedy over profiles
+  // The default, joint: never larger, and it covers every candidate (measured again).
+  const auto j = run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --out " + path("joint.json"));
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  const json js = json::parse(j.last_line());
+  EXPECT_EQ(js.at("order"), "joint");
+  EXPECT_LE(js.at("k").get<std::size_t>(), hs.at("k").get<std::size_t>());
+  const auto joint_set = trajset::read_dynamic_set(path("joint.json"));
+  EXPECT_EQ(joint_set.size(), js.at("k").get<std::size_t>());
+  for (double v : trajset::nearest_in_dynamic_set(joint_set, futures_, speeds_)) ASSERT_TRUE(trajset::within(v, 2.0));
+  expect_failure(run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --order paper --out " + path("x.json")),
+                 "--order paper: must be joint or profiles-first");
+  EXPECT_FALSE(std::filesystem::exists(path("x.json")));
   const auto hyb = trajset::read_dynamic_set(path("hyb.json"));
   for (double v : trajset::nearest_in_dynamic_set(hyb, futures_, speeds_)) ASSERT_TRUE(trajset::within(v, 2.0));
 
@@ -213,7 +228,10 @@ TEST_F(DynamicCli, DynamicHybridExpand) {
   EXPECT_EQ(at.values(), hyb.materialise(7.5).values());
 
   // Same input, same files.
-  ASSERT_EQ(run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --out " + path("hyb2.json")).exit_code, 0);
+  ASSERT_EQ(run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --order profiles-first --out " +
+                path("hyb2.json"))
+                .exit_code,
+            0);
   EXPECT_EQ(testing::slurp(path("hyb.json")), testing::slurp(path("hyb2.json")));
 
   const auto p = run("trajset plot --set " + path("hyb.json") + " --speed 7.5 --out " + path("hyb.png"));
@@ -237,6 +255,8 @@ TEST_F(DynamicCli, CurveWithStatesAddsHybridAndWritesAPlot) {
     EXPECT_EQ(curve.at("hybrid")[e], curve.at("hybrid_dynamic")[e].get<std::size_t>() +
                                          curve.at("hybrid_fixed")[e].get<std::size_t>());
     EXPECT_LT(curve.at("hybrid")[e].get<std::size_t>(), curve.at("fixed")[e].get<std::size_t>());
+    EXPECT_EQ(curve.at("joint")[e], curve.at("joint_dynamic")[e].get<std::size_t>() +
+                                        curve.at("joint_fixed")[e].get<std::size_t>());
   }
   // The fixed numbers are those of the fixed-only curve.
   const auto f = run("trajset curve --candidates " + path("f.npy") + " --epsilons 2,4 --quiet");

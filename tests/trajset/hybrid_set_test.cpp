@@ -18,10 +18,12 @@ using Sampled = testing::SampledWithSpeeds;
 Sampled sampled(std::size_t n, std::uint64_t seed) { return testing::sampled_with_speeds(n, seed); }
 using testing::small_grid;
 
-HybridSetOptions options_at(double eps) {
+// The paper's order (profiles first) unless `order` says otherwise.
+HybridSetOptions options_at(double eps, HybridOrder order = HybridOrder::kProfilesFirst) {
   HybridSetOptions options;
   options.dynamic.epsilon_m = eps;
   options.dynamic.show_progress = false;
+  options.order = order;
   return options;
 }
 
@@ -72,6 +74,55 @@ TEST(HybridSet, CurveAgreesWithTheBuildersAndIsSmallerThanFixed) {
     EXPECT_LT(curve[e].hybrid_size, curve[e].fixed_size) << "epsilon " << eps[e];
   }
   EXPECT_GT(curve[0].hybrid_size, curve[1].hybrid_size);
+}
+
+TEST(HybridSet, TheJointHybridCoversEverythingAndIsNeverLarger) {
+  const Sampled c = sampled(1500, 8);
+  for (double eps : {1.0, 2.0, 4.0}) {
+    const HybridSetResult joint = build_hybrid_set(c.futures, c.speeds, small_grid(), options_at(eps, HybridOrder::kJoint));
+    const HybridSetResult paper = build_hybrid_set(c.futures, c.speeds, small_grid(), options_at(eps));
+    FixedCoverOptions fixed;
+    fixed.epsilon_m = eps;
+    fixed.show_progress = false;
+    const std::size_t fixed_size = greedy_cover(c.futures, fixed).chosen.size();
+    EXPECT_LE(joint.set.size(), paper.set.size()) << "epsilon " << eps;
+    EXPECT_LE(joint.set.size(), fixed_size) << "epsilon " << eps;
+    EXPECT_TRUE(joint.built_by == "joint" || joint.built_by == "profiles-first" || joint.built_by == "fixed");
+    // Measured again, independently of the builder: every candidate within epsilon of the
+    // set materialised at its own speed.
+    const std::vector<double> nearest = nearest_in_dynamic_set(joint.set, c.futures, c.speeds);
+    std::size_t covered = 0;
+    for (double d : nearest) covered += within(d, eps);
+    EXPECT_EQ(covered, c.futures.size()) << "epsilon " << eps;
+    EXPECT_EQ(joint.set.fixed.size(), joint.fixed_from.size());
+  }
+}
+
+TEST(HybridSet, TheRawJointGreedyCoversEverythingAndMatchesTheCurve) {
+  const Sampled c = sampled(1200, 21);
+  const std::vector<double> eps = {2.0, 3.0};
+  const auto curve = hybrid_cover_curve(c.futures, c.speeds, small_grid(), eps, options_at(1.0));
+  for (std::size_t e = 0; e < eps.size(); ++e) {
+    HybridSetOptions o = options_at(eps[e], HybridOrder::kJoint);
+    o.never_larger = false;
+    const HybridSetResult joint = build_hybrid_set(c.futures, c.speeds, small_grid(), o);
+    EXPECT_EQ(joint.built_by, "joint");
+    EXPECT_EQ(curve[e].joint_size, joint.set.size());
+    EXPECT_EQ(curve[e].joint_dynamic, joint.set.profiles.size());
+    EXPECT_EQ(curve[e].joint_fixed, joint.set.fixed.size());
+    const std::vector<double> nearest = nearest_in_dynamic_set(joint.set, c.futures, c.speeds);
+    std::size_t covered = 0;
+    for (double d : nearest) covered += within(d, eps[e]);
+    EXPECT_EQ(covered, c.futures.size()) << "epsilon " << eps[e];
+  }
+}
+
+TEST(HybridOrder, NamesReadBack) {
+  EXPECT_EQ(parse_hybrid_order("joint"), HybridOrder::kJoint);
+  EXPECT_EQ(parse_hybrid_order("profiles-first"), HybridOrder::kProfilesFirst);
+  EXPECT_FALSE(parse_hybrid_order("paper").has_value());
+  EXPECT_EQ(hybrid_order_name(HybridOrder::kJoint), "joint");
+  EXPECT_EQ(hybrid_order_name(HybridOrder::kProfilesFirst), "profiles-first");
 }
 
 }  // namespace

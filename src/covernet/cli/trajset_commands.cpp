@@ -80,38 +80,88 @@ int run_fixed(const FixedArgs& a) {
 }
 
 struct CoverageArgs {
-  std::string set, trajectories, metric = "max";
+  std::string set, trajectories, states, metric = "max";
   std::vector<double> epsilons;
   bool quiet = false;
 };
 
+json distance_json(const DistanceSummary& d) {
+  return {{"min", d.min_m}, {"p10", d.p10_m}, {"p50", d.p50_m}, {"p90", d.p90_m}, {"p95", d.p95_m},
+          {"p99", d.p99_m}, {"max", d.max_m}, {"mean", d.mean_m}};
+}
+
+// A fixed set (.npy | .pkl) is measured as it is; a dynamic or hybrid set (.json) at each
+// trajectory's own speed, which --states gives. With a fixed set --states is checked and
+// ignored (a fixed set is the same at every speed), so one command line can compare both.
 int run_coverage(const CoverageArgs& a) {
+  const auto start = std::chrono::steady_clock::now();
   check_epsilons(a.epsilons, "--epsilon");
   const auto metric = parse_metric(a.metric);
   if (!metric) throw InputError("--metric: '" + a.metric + "' is not one of max, mean, rms");
-  const TrajectorySet set = read_trajectory_set(a.set);
-  if (set.empty()) throw InputError(located(a.set, "holds no trajectories"));
+  const bool state_set = std::filesystem::path(a.set).extension() == ".json";
+  if (state_set && a.states.empty()) {
+    throw InputError("--states: " + a.set + " is a dynamic or hybrid set, materialised at each trajectory's " +
+                     "speed: give the trajectories' states [N, 3] (.npy, as --states-out writes them)");
+  }
+  DynamicSet dynamic;
+  TrajectorySet set;
+  if (state_set) {
+    dynamic = read_dynamic_set(a.set);
+  } else {
+    set = read_trajectory_set(a.set);
+  }
+  const std::size_t k = state_set ? dynamic.size() : set.size();
+  const std::size_t horizon = state_set ? dynamic.horizon() : set.horizon();
+  if (k == 0) throw InputError(located(a.set, "holds no trajectories"));
   const TrajectorySet trajectories = read_trajectory_set(a.trajectories);
-  if (trajectories.horizon() != set.horizon() && !trajectories.empty()) {
+  if (trajectories.horizon() != horizon && !trajectories.empty()) {
     throw InputError(located(a.trajectories, "has " + std::to_string(trajectories.horizon()) +
                                                  " points per trajectory, the set " + a.set +
-                                                 " has " + std::to_string(set.horizon())));
+                                                 " has " + std::to_string(horizon)));
   }
-  const Nearest nearest = nearest_elements(set, trajectories, *metric, !a.quiet);
-  const std::vector<double> covered = coverage_at(nearest, a.epsilons);
-  double mean = 0.0;
-  for (double d : nearest.distance_m) mean += d;
-  if (!nearest.distance_m.empty()) mean /= static_cast<double>(nearest.distance_m.size());
+  trajectories.check_finite(a.trajectories);
+  std::vector<float> speeds;
+  if (!a.states.empty()) {
+    const io::NpyArray<float> states = io::read_npy_f32(a.states);
+    const std::size_t n = trajectories.size();
+    if (states.shape.size() != 2 || states.shape[1] != 3 || states.shape[0] != n) {
+      throw InputError(located(a.states, "has shape " + io::shape_string(states.shape) + ", expected (" +
+                                             std::to_string(n) + ", 3): (speed, accel, yaw rate) of each of the " +
+                                             std::to_string(n) + " trajectories in " + a.trajectories));
+    }
+    speeds = speeds_from_states(states.values, n, a.states);
+  }
+
+  json summary = {{"epsilon", a.epsilons}, {"n", trajectories.size()}, {"k", k}, {"metric", a.metric}};
+  std::vector<double> covered;
+  DistanceSummary distance;
+  if (state_set) {
+    const StateCoverage c = coverage_of_dynamic_set(dynamic, trajectories, speeds, a.epsilons, *metric, !a.quiet);
+    covered = c.covered;
+    distance = c.distance;
+    summary["kind"] = dynamic.hybrid ? "hybrid" : "dynamic";
+    summary["k_dynamic"] = dynamic.profiles.size();
+    summary["k_fixed"] = dynamic.fixed.size();
+    summary["elements_per_agent"] = {{"mean", c.mean_elements}, {"max", c.max_elements}};
+  } else {
+    const Nearest nearest = nearest_elements(set, trajectories, *metric, !a.quiet);
+    covered = coverage_at(nearest, a.epsilons);
+    distance = summarise_distances(nearest.distance_m);
+    summary["kind"] = "fixed";
+    summary["elements_per_agent"] = {{"mean", static_cast<double>(k)}, {"max", k}};
+  }
   for (std::size_t e = 0; e < a.epsilons.size(); ++e) {
     std::cerr << "coverage at " << a.epsilons[e] << " m (" << a.metric << "): "
               << 100.0 * covered[e] << "%\n";
   }
-  print_summary({{"epsilon", a.epsilons},
-                 {"covered", covered},
-                 {"n", trajectories.size()},
-                 {"k", set.size()},
-                 {"metric", a.metric},
-                 {"mean_nearest_distance_m", mean}});
+  summary["covered"] = covered;
+  // 0 (not null) with no trajectories, as before the distribution was reported.
+  summary["mean_nearest_distance_m"] = distance.count == 0 ? 0.0 : distance.mean_m;
+  summary["nearest_distance_m"] = distance_json(distance);
+  // Of the present state only the speed enters a dynamic set (as in `expand`).
+  summary["state_used"] = state_set ? json::array({"speed"}) : json::array();
+  summary["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  print_summary(summary);
   return 0;
 }
 
@@ -291,9 +341,11 @@ int run_dynamic(const DynamicArgs& a) {
 
 struct HybridArgs {
   std::string candidates, out;
+  std::string order = "joint";
   double epsilon = 0.0;
   DynamicFlags flags;
   bool uncovered_only = false;
+  bool allow_larger = false;
   bool quiet = false;
 };
 
@@ -305,15 +357,21 @@ int run_hybrid(const HybridArgs& a) {
   options.dynamic = in.options;
   options.dynamic.epsilon_m = a.epsilon;
   options.fixed_uncovered_only = a.uncovered_only;
+  const auto order = parse_hybrid_order(a.order);
+  if (!order) throw InputError("--order " + a.order + ": must be joint or profiles-first");
+  options.order = *order;
+  options.never_larger = !a.allow_larger;
   const HybridSetResult result = build_hybrid_set(in.candidates, in.speeds, in.profiles, options);
   write_dynamic_set(a.out, result.set);
   const std::size_t n = in.candidates.size();
-  // Every candidate is covered by a chosen profile or, failing that, by the fixed cover
-  // of the leftovers: the count below is (covered by profiles) + (leftovers).
+  // Every candidate is covered by a chosen profile or, failing that, by a fixed element
+  // (both orders cover all candidates by construction; measured again by `coverage`).
   const std::size_t covered = result.dynamic.n_covered + (n - result.dynamic.n_covered);
-  std::cerr << "hybrid set: " << result.set.profiles.size() << " profiles + " << result.set.fixed.size()
-            << " fixed = " << result.set.size() << " at " << a.epsilon << " m\n";
+  std::cerr << "hybrid set (" << result.built_by << "): " << result.set.profiles.size() << " profiles + "
+            << result.set.fixed.size() << " fixed = " << result.set.size() << " at " << a.epsilon << " m\n";
   print_summary({{"k", result.set.size()},
+                 {"order", a.order},
+                 {"built_by", result.built_by},
                  {"k_dynamic", result.set.profiles.size()},
                  {"k_fixed", result.set.fixed.size()},
                  {"n_profiles_grid", result.dynamic.n_profiles},
@@ -373,10 +431,14 @@ void write_curve_png(const std::string& path, const json& summary, std::size_t n
   const std::vector<double> eps = summary.at("epsilon").get<std::vector<double>>();
   series.push_back({"fixed", eps, summary.at("fixed").get<std::vector<double>>(), std::nullopt, true, false});
   if (summary.contains("hybrid")) {
-    series.push_back({"hybrid (dynamic + fixed)", eps, summary.at("hybrid").get<std::vector<double>>(),
+    series.push_back({"hybrid, profiles first (paper)", eps, summary.at("hybrid").get<std::vector<double>>(),
                       std::nullopt, true, false});
     series.push_back({"  of which dynamic", eps, summary.at("hybrid_dynamic").get<std::vector<double>>(),
                       std::nullopt, true, true});
+  }
+  if (summary.contains("joint")) {
+    series.push_back({"hybrid, joint greedy", eps, summary.at("joint").get<std::vector<double>>(), std::nullopt,
+                      true, false});
   }
   viz::LinePlotOptions options;
   options.title = "Trajectories needed for 100% coverage of " + std::to_string(n_candidates) + " candidates";
@@ -411,7 +473,8 @@ int run_curve(const CurveArgs& a) {
     const std::vector<HybridCurvePoint> curve =
         hybrid_cover_curve(in.candidates, in.speeds, in.profiles, a.epsilons, options);
     json fixed = json::array(), seconds = json::array(), hybrid = json::array(), dyn = json::array(),
-         hyb_fixed = json::array(), dyn_cov = json::array(), hyb_seconds = json::array();
+         hyb_fixed = json::array(), dyn_cov = json::array(), hyb_seconds = json::array(), joint = json::array(),
+         joint_dyn = json::array(), joint_fixed = json::array(), joint_seconds = json::array();
     for (const HybridCurvePoint& p : curve) {
       fixed.push_back(p.fixed_size);
       seconds.push_back(p.fixed_seconds);
@@ -420,8 +483,13 @@ int run_curve(const CurveArgs& a) {
       hyb_fixed.push_back(p.hybrid_fixed);
       dyn_cov.push_back(p.dynamic_coverage);
       hyb_seconds.push_back(p.hybrid_seconds);
-      std::cerr << "epsilon " << p.epsilon_m << " m: fixed " << p.fixed_size << ", hybrid "
-                << p.hybrid_size << " = " << p.hybrid_fixed << " fixed : " << p.hybrid_dynamic
+      joint.push_back(p.joint_size);
+      joint_dyn.push_back(p.joint_dynamic);
+      joint_fixed.push_back(p.joint_fixed);
+      joint_seconds.push_back(p.joint_seconds);
+      std::cerr << "epsilon " << p.epsilon_m << " m: fixed " << p.fixed_size << ", hybrid (profiles first) "
+                << p.hybrid_size << " = " << p.hybrid_fixed << " fixed + " << p.hybrid_dynamic
+                << " dynamic, joint " << p.joint_size << " = " << p.joint_fixed << " fixed + " << p.joint_dynamic
                 << " dynamic\n";
     }
     summary = {{"epsilon", a.epsilons},
@@ -432,6 +500,10 @@ int run_curve(const CurveArgs& a) {
                {"hybrid_fixed", hyb_fixed},
                {"dynamic_coverage", dyn_cov},
                {"hybrid_seconds", hyb_seconds},
+               {"joint", joint},
+               {"joint_dynamic", joint_dyn},
+               {"joint_fixed", joint_fixed},
+               {"joint_seconds", joint_seconds},
                {"n_profiles_grid", in.profiles.size()},
                {"n_candidates", in.candidates.size()}};
   }
@@ -524,9 +596,12 @@ void add_trajset_commands(CLI::App& app, Action& action) {
   {
     auto args = std::make_shared<CoverageArgs>();
     CLI::App* c = trajset->add_subcommand("coverage", "Coverage of trajectories by a set");
-    c->add_option("--set", args->set, "Trajectory set (.npy | .pkl)")->required();
+    c->add_option("--set", args->set, "Trajectory set (.npy | .pkl) or dynamic/hybrid set (.json)")->required();
     c->add_option("--trajectories", args->trajectories, "Held-out trajectories [N, T, 2] .npy")
         ->required();
+    c->add_option("--states", args->states,
+                  "States [N, 3] (speed m/s, accel, yaw rate) of the trajectories .npy: needed for a .json set, "
+                  "which is materialised at each trajectory's speed (checked and ignored for a fixed set)");
     c->add_option("--epsilon", args->epsilons, "Tolerance(s) in m, comma separated")
         ->required()
         ->delimiter(',');
@@ -591,7 +666,15 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_option("--epsilon", args->epsilon, "Tolerance of the max point-wise L2 distance, m")
         ->required();
     add_dynamic_flags(c, args->flags, /*states_required=*/true);
-    c->add_flag("--uncovered-only", args->uncovered_only, "Fixed part: pick only uncovered candidates");
+    c->add_flag("--uncovered-only", args->uncovered_only,
+                "profiles-first: the fixed part picks only uncovered candidates");
+    c->add_option("--order", args->order,
+                  "joint: one greedy over profiles and fixed elements (default); profiles-first: the paper's "
+                  "order, profiles then a fixed cover of what they miss")
+        ->capture_default_str();
+    c->add_flag("--allow-larger", args->allow_larger,
+                "joint: keep the joint greedy's set even when the profiles-first hybrid or the fixed cover is "
+                "smaller (by default the smallest of the three is written)");
     c->add_option("--out", args->out, "Output set (JSON: profiles, model, fixed part)")->required();
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_hybrid(*args); }; });

@@ -62,11 +62,13 @@ struct DataInfo {
 // what that stage computes changes, so that an old RUN_DIR reruns it (and what follows)
 // rather than reusing what the old algorithm made.
 //   set 2: coverage at epsilon compares in float32 (trajset::coverage_at), as the cover.
+//   set 3: hybrid sets by the joint greedy (the smallest of it, profiles-first and fixed).
+//   curve 2: the joint hybrid's sizes too.
 struct StageAlgorithm {
   const char* family;
   int version;
 };
-constexpr StageAlgorithm kStageAlgorithms[] = {{"data", 1}, {"futures", 1}, {"set", 2},   {"curve", 1},
+constexpr StageAlgorithm kStageAlgorithms[] = {{"data", 1}, {"futures", 1}, {"set", 3},   {"curve", 2},
                                                {"train", 1}, {"eval", 1},    {"report", 3}};
 
 // `inputs` with the version of the stage family's algorithm.
@@ -328,7 +330,9 @@ std::vector<double> Experiment::build_dynamic_set(const SetSpec& spec, const Fut
   } else {
     trajset::HybridSetOptions ho;
     ho.dynamic = dynamic_options(spec.epsilon_m, horizon, options_.show_progress);
-    set = trajset::build_hybrid_set(train.futures, train.speeds, profiles, ho).set;
+    const trajset::HybridSetResult built = trajset::build_hybrid_set(train.futures, train.speeds, profiles, ho);
+    set = built.set;
+    summary["built_by"] = built.built_by;
     summary["train_coverage"] = 1.0;
   }
   maybe_fail(hooks_, "set/" + spec.name);
@@ -387,19 +391,32 @@ void Experiment::stage_curve() {
     ho.dynamic = dynamic_options(1.0, train.futures.horizon(), false);
     const auto curve =
         trajset::hybrid_cover_curve(train.futures, train.speeds, profiles, config_.sets.curve_epsilons_m, ho);
+    // "hybrid": the paper's order (profiles first); "joint": the joint greedy (the
+    // default hybrid of the sets stage, before never_larger's choice).
     json fixed = json::array(), hybrid = json::array(), dyn = json::array(), hfix = json::array();
+    json joint = json::array(), joint_dyn = json::array(), joint_fixed = json::array();
     for (const auto& p : curve) {
       fixed.push_back(p.fixed_size);
       hybrid.push_back(p.hybrid_size);
       dyn.push_back(p.hybrid_dynamic);
       hfix.push_back(p.hybrid_fixed);
+      joint.push_back(p.joint_size);
+      joint_dyn.push_back(p.joint_dynamic);
+      joint_fixed.push_back(p.joint_fixed);
       runner_.log("curve: epsilon " + format_number(p.epsilon_m) + " m: fixed " + std::to_string(p.fixed_size) +
-                  ", hybrid " + std::to_string(p.hybrid_size) + " (" + std::to_string(p.hybrid_dynamic) +
-                  " dynamic)");
+                  ", hybrid (profiles first) " + std::to_string(p.hybrid_size) + " (" +
+                  std::to_string(p.hybrid_dynamic) + " dynamic), joint " + std::to_string(p.joint_size) + " (" +
+                  std::to_string(p.joint_dynamic) + " dynamic)");
     }
-    const json summary = {{"epsilon", config_.sets.curve_epsilons_m}, {"fixed", fixed},
-                          {"hybrid", hybrid},                         {"hybrid_dynamic", dyn},
-                          {"hybrid_fixed", hfix},                     {"n_candidates", train.futures.size()},
+    const json summary = {{"epsilon", config_.sets.curve_epsilons_m},
+                          {"fixed", fixed},
+                          {"hybrid", hybrid},
+                          {"hybrid_dynamic", dyn},
+                          {"hybrid_fixed", hfix},
+                          {"joint", joint},
+                          {"joint_dynamic", joint_dyn},
+                          {"joint_fixed", joint_fixed},
+                          {"n_candidates", train.futures.size()},
                           {"n_profiles_grid", profiles.size()}};
     maybe_fail(hooks_, "curve");
     io::write_text_atomic(run_dir() / "sets" / "curve.json", summary.dump(2) + "\n");

@@ -249,8 +249,14 @@ bool write_curve(const json& curve, const fs::path& out) {
   auto as_doubles = [&](const char* key) { return curve.at(key).get<std::vector<double>>(); };
   std::vector<viz::LineSeries> series = {
       {"fixed", eps, as_doubles("fixed"), std::nullopt, /*markers=*/true, /*dashed=*/false},
-      {"hybrid (dynamic + fixed)", eps, as_doubles("hybrid"), std::nullopt, /*markers=*/true, /*dashed=*/false},
+      {"hybrid, profiles first (paper)", eps, as_doubles("hybrid"), std::nullopt, /*markers=*/true,
+       /*dashed=*/false},
       {"  of which dynamic", eps, as_doubles("hybrid_dynamic"), std::nullopt, /*markers=*/true, /*dashed=*/true}};
+  // Curves of runs before the joint hybrid existed have no "joint".
+  if (curve.contains("joint")) {
+    series.push_back({"hybrid, joint greedy", eps, as_doubles("joint"), std::nullopt, /*markers=*/true,
+                      /*dashed=*/false});
+  }
   viz::LinePlotOptions o;
   o.title = "Trajectories needed for 100% coverage of " + std::to_string(curve.at("n_candidates").get<std::size_t>()) +
             " train futures (Fig. 5)";
