@@ -7,11 +7,16 @@
 //  3. Dynamic and hybrid sets, 20k candidates with their states, the default profile grid:
 //     the profile table (RK4 integrations), the P x N cover relation (the hot loop), the
 //     greedy over profiles and the fixed cover of the leftovers, at epsilon 1, 2, 4, 8.
+//  4. Coverage of a hybrid set (epsilon 2, built from those 20k candidates) of 10k
+//     held-out futures, each at its own speed: coverage_of_dynamic_set against the old
+//     way (the set materialised once per trajectory, as nearest_in_dynamic_set did), the
+//     old way timed on a sample and scaled to all.
 // Candidates are plausible vehicle futures from the built-in kinematic sampler.
 // A plain program rather than Google Benchmark: the figures that matter are a
 // comparison with an external process and per-case peak memory.
 //
-// Usage: trajset_bench [--quick] [--dynamic-only] [--reference PATH/setcover_ref.py] [--python PYTHON]
+// Usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--reference PATH/setcover_ref.py]
+//                      [--python PYTHON]
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -30,6 +35,7 @@
 
 #include "covernet/trajset/candidate_sampler.hpp"
 #include "covernet/trajset/control_profiles.hpp"
+#include "covernet/trajset/coverage.hpp"
 #include "covernet/trajset/detail/profile_cover.hpp"
 #include "covernet/trajset/detail/profile_table.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
@@ -214,12 +220,73 @@ void dynamic_hybrid_section() {
   }
 }
 
+// Section 4: coverage of a hybrid set at each held-out trajectory's speed.
+void state_coverage_section() {
+  constexpr std::size_t kCandidates = 20000, kHeldOut = 10000, kOldWaySample = 500;
+  const auto sample = [](std::size_t n, std::uint64_t seed) {
+    CandidateSamplerOptions sampler;
+    sampler.count = n;
+    sampler.seed = seed;
+    return sample_candidates(sampler);
+  };
+  const SampledCandidates train = sample(kCandidates, 2020), held_out = sample(kHeldOut, 2021);
+  const std::vector<float> train_speeds = speeds_from_states(train.states, kCandidates, "states");
+  const std::vector<float> speeds = speeds_from_states(held_out.states, kHeldOut, "states");
+  // The paper's hybrid: profiles first, then a fixed cover of what they miss.
+  const std::vector<ControlProfile> grid = make_control_profiles(ControlGridOptions{});
+  DynamicCoverOptions options;
+  options.show_progress = false;
+  const DynamicCoverResult picked = prune_profiles(train.futures, train_speeds, grid, options);
+  DynamicSet set;
+  set.model = options.model;
+  set.hybrid = true;
+  set.epsilon_m = options.epsilon_m;
+  for (std::size_t p : picked.chosen) set.profiles.push_back(grid[p]);
+  std::vector<std::size_t> left;
+  for (std::size_t i = 0; i < kCandidates; ++i) {
+    if (!picked.covered[i]) left.push_back(i);
+  }
+  const TrajectorySet leftovers = train.futures.subset(left);
+  set.fixed = leftovers.subset(cover(leftovers, options.epsilon_m).chosen);
+  std::printf("\n== coverage of a hybrid set at each trajectory's speed: %zu held-out futures, K = %zu "
+              "(%zu profiles + %zu fixed, epsilon 2) ==\n",
+              kHeldOut, set.size(), set.profiles.size(), set.fixed.size());
+
+  std::vector<double> seconds;
+  StateCoverage c;
+  for (int r = 0; r < 3; ++r) {
+    c = coverage_of_dynamic_set(set, held_out.futures, speeds, {1.0, 2.0, 4.0}, Metric::kMax, false);
+    seconds.push_back(c.seconds);
+  }
+  // The old way on the first trajectories: materialise the whole set at each one's speed.
+  std::vector<double> old_distance(kOldWaySample);
+  const auto start = std::chrono::steady_clock::now();
+#pragma omp parallel for schedule(dynamic, 8)
+  for (std::size_t i = 0; i < kOldWaySample; ++i) {
+    const TrajectorySet at = set.materialise(speeds[i]);
+    const TrajectorySet one(1, at.horizon(), std::vector<float>(held_out.futures.trajectory(i).begin(),
+                                                                held_out.futures.trajectory(i).end()));
+    old_distance[i] = nearest_elements(at, one, Metric::kMax, false).distance_m[0];
+  }
+  const double old_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() *
+                       static_cast<double>(kHeldOut) / static_cast<double>(kOldWaySample);
+  bool same = true;
+  for (std::size_t i = 0; i < kOldWaySample; ++i) same = same && old_distance[i] == c.nearest.distance_m[i];
+  std::printf("%12s %12s %9s %12s %9s %9s %9s %9s %9s %9s\n", "seconds", "old way s", "speed-up", "same dist",
+              "cov@1", "cov@2", "cov@4", "p50 m", "p99 m", "elements");
+  std::printf("%12.3f %12.1f %8.0fx %12s %8.1f%% %8.1f%% %8.1f%% %9.3f %9.3f %9.0f\n", median(seconds), old_s,
+              old_s / median(seconds), same ? "yes" : "NO", 100.0 * c.covered[0], 100.0 * c.covered[1],
+              100.0 * c.covered[2], c.distance.p50_m, c.distance.p99_m, c.mean_elements);
+  std::printf("(old way: %zu trajectories timed, scaled to %zu)\n", kOldWaySample, kHeldOut);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // figures appear as they are measured
   bool quick = false;
   bool dynamic_only = false;  // section 3 alone
+  bool coverage_only = false;  // section 4 alone
   fs::path script = fs::path(COVERNET_SHARED_DATA) / ".." / "bench" / "setcover_ref.py";
   std::string python = "/usr/bin/python3";
   for (int i = 1; i < argc; ++i) {
@@ -228,16 +295,22 @@ int main(int argc, char** argv) {
     if (arg == "--case" && i + 2 < argc) return run_case(std::stoul(argv[i + 1]), std::stod(argv[i + 2]));
     if (arg == "--quick") quick = true;
     else if (arg == "--dynamic-only") dynamic_only = true;
+    else if (arg == "--coverage-only") coverage_only = true;
     else if (arg == "--reference" && i + 1 < argc) script = argv[++i];
     else if (arg == "--python" && i + 1 < argc) python = argv[++i];
     else {
-      std::cerr << "usage: trajset_bench [--quick] [--dynamic-only] [--reference setcover_ref.py] [--python PY]\n";
+      std::cerr << "usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--reference setcover_ref.py]"
+                   " [--python PY]\n";
       return 2;
     }
   }
   std::printf("trajset_bench: %u hardware threads\n", std::max(1u, static_cast<unsigned>(::sysconf(_SC_NPROCESSORS_ONLN))));
   if (dynamic_only) {
     dynamic_hybrid_section();
+    return 0;
+  }
+  if (coverage_only) {
+    state_coverage_section();
     return 0;
   }
   if (fs::exists(script)) {
@@ -254,5 +327,6 @@ int main(int argc, char** argv) {
     for (double eps : {2.0, 4.0, 8.0}) scale_case(n, eps);
   }
   dynamic_hybrid_section();
+  state_coverage_section();
   return 0;
 }

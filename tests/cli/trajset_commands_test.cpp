@@ -11,6 +11,7 @@
 #include "../support/test_paths.hpp"
 #include "covernet/io/npy.hpp"
 #include "covernet/trajset/candidate_sampler.hpp"
+#include "covernet/trajset/coverage.hpp"
 #include "covernet/trajset/distance.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
 #include "covernet/trajset/set_file.hpp"
@@ -244,6 +245,42 @@ TEST_F(DynamicCli, DynamicHybridExpand) {
   expect_failure(run("trajset plot --set " + path("hyb.json") + " --out " + path("x.png")), "--speed");
 }
 
+TEST_F(DynamicCli, GeneralizationMeasuresEveryFamilyOnHeldOutFutures) {
+  // Held-out futures: another draw of the sampler.
+  trajset::CandidateSamplerOptions options;
+  options.count = 300;
+  options.seed = 99;
+  const auto other = trajset::sample_candidates(options);
+  trajset::write_trajectory_set_npy(dir_ / "t.npy", other.futures);
+  io::write_npy(dir_ / "ts.npy", {300, 3}, other.states);
+  const std::string args = " --train " + path("f.npy") + " --states " + path("s.npy") + " --test " + path("t.npy") +
+                           " --test-states " + path("ts.npy") + " --epsilons 2,4 --at 1,2,4" + kGrid;
+  const auto g = run("trajset generalization" + args + " --out " + path("gen.json") + " --png " + path("gen.png"));
+  ASSERT_EQ(g.exit_code, 0) << g.err;
+  const json r = json::parse(g.last_line());
+  EXPECT_EQ(r, json::parse(testing::slurp(path("gen.json"))));
+  EXPECT_EQ(r.at("n_train"), 800);
+  EXPECT_EQ(r.at("n_test"), 300);
+  ASSERT_EQ(r.at("rows").size(), 8u);  // 4 families x 2 epsilons
+  // The fixed row at 2 m is the fixed cover of the train futures, measured by `coverage`.
+  const json& fixed2 = r.at("rows")[0];
+  EXPECT_EQ(fixed2.at("family"), "fixed");
+  ASSERT_EQ(run("trajset fixed --candidates " + path("f.npy") + " --epsilon 2 --out " + path("fx.npy")).exit_code, 0);
+  const auto c = run("trajset coverage --set " + path("fx.npy") + " --trajectories " + path("t.npy") + " --epsilon 1,2,4");
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const json cov = json::parse(c.last_line());
+  EXPECT_EQ(fixed2.at("elements_per_agent"), trajset::read_trajectory_set(path("fx.npy")).size());
+  EXPECT_EQ(fixed2.at("held_out_coverage").at("2"), cov.at("covered")[1]);
+  for (const char* d : {"1", "2", "4"}) {
+    const PngHeader png = png_header(path(std::string("gen_at") + d + "m.png"));
+    ASSERT_TRUE(png.signature) << d;
+    EXPECT_EQ(png.width, 800u);
+  }
+  expect_failure(run("trajset generalization" + args + " --families fixed,lstm --out " + path("bad.json")),
+                 "'lstm' is not one of");
+  EXPECT_FALSE(std::filesystem::exists(path("bad.json")));
+}
+
 TEST_F(DynamicCli, CurveWithStatesAddsHybridAndWritesAPlot) {
   const auto c = run("trajset curve" + inputs() + " --epsilons 2,4" + kGrid + " --out " + path("curve.json") +
                      " --png " + path("curve.png"));
@@ -305,6 +342,140 @@ TEST_F(DynamicCli, BadInputFailsClearlyAndWritesNothing) {
   for (const auto& entry : fs::directory_iterator(dir_)) {
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
   }
+}
+
+// A small hybrid set written by the library: a few straight and turning profiles and
+// every 20th future as the fixed part.
+trajset::DynamicSet small_hybrid(const trajset::TrajectorySet& futures) {
+  trajset::DynamicSet set;
+  for (double lat : {-1.0, 0.0, 1.0}) {
+    for (double lon : {-1.0, 0.0, 1.0}) set.profiles.push_back(trajset::ControlProfile::constant(lat, lon));
+  }
+  std::vector<std::size_t> every;
+  for (std::size_t i = 0; i < futures.size(); i += 20) every.push_back(i);
+  set.fixed = futures.subset(every);
+  set.hybrid = true;
+  set.epsilon_m = 2.0;
+  return set;
+}
+
+TEST_F(DynamicCli, CoverageOfAHybridSetAtEachTrajectorysSpeed) {
+  ASSERT_EQ(run("trajset hybrid" + inputs() + " --epsilon 2" + kGrid + " --out " + path("hyb.json")).exit_code, 0);
+  const auto r = run("trajset coverage --set " + path("hyb.json") + " --trajectories " + path("f.npy") +
+                     " --states " + path("s.npy") + " --epsilon 1,2 --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json cov = json::parse(r.last_line());
+  const auto hyb = trajset::read_dynamic_set(path("hyb.json"));
+  EXPECT_EQ(cov.at("kind"), "hybrid");
+  EXPECT_EQ(cov.at("n"), 800);
+  EXPECT_EQ(cov.at("k").get<std::size_t>(), hyb.size());
+  EXPECT_EQ(cov.at("k_dynamic").get<std::size_t>(), hyb.profiles.size());
+  EXPECT_EQ(cov.at("k_fixed").get<std::size_t>(), hyb.fixed.size());
+  EXPECT_EQ(cov.at("metric"), "max");
+  EXPECT_EQ(cov.at("epsilon"), json({1.0, 2.0}));
+  EXPECT_EQ(cov.at("covered")[1], 1.0);  // a hybrid set covers the candidates it was built on
+  EXPECT_LT(cov.at("covered")[0].get<double>(), 1.0);
+  EXPECT_EQ(cov.at("elements_per_agent").at("mean").get<double>(), static_cast<double>(hyb.size()));
+  EXPECT_EQ(cov.at("elements_per_agent").at("max").get<std::size_t>(), hyb.size());
+  EXPECT_EQ(cov.at("state_used"), json({"speed"}));
+  // The figures are the library's, to the bit.
+  const trajset::StateCoverage c =
+      trajset::coverage_of_dynamic_set(hyb, futures_, speeds_, {1.0, 2.0}, trajset::Metric::kMax, false);
+  const json& d = cov.at("nearest_distance_m");
+  EXPECT_EQ(cov.at("covered"), json(c.covered));
+  EXPECT_EQ(d.at("min").get<double>(), c.distance.min_m);
+  EXPECT_EQ(d.at("p10").get<double>(), c.distance.p10_m);
+  EXPECT_EQ(d.at("p50").get<double>(), c.distance.p50_m);
+  EXPECT_EQ(d.at("p90").get<double>(), c.distance.p90_m);
+  EXPECT_EQ(d.at("p95").get<double>(), c.distance.p95_m);
+  EXPECT_EQ(d.at("p99").get<double>(), c.distance.p99_m);
+  EXPECT_EQ(d.at("max").get<double>(), c.distance.max_m);
+  EXPECT_EQ(d.at("mean").get<double>(), c.distance.mean_m);
+  EXPECT_EQ(cov.at("mean_nearest_distance_m"), d.at("mean"));
+  EXPECT_TRUE(trajset::within(c.distance.max_m, 2.0));
+  EXPECT_LE(c.distance.p50_m, c.distance.p90_m);
+}
+
+TEST_F(DynamicCli, CoverageAtOneSharedSpeedIsExpandThenFixedCoverage) {
+  trajset::write_dynamic_set(path("small.json"), small_hybrid(futures_));
+  std::vector<float> states;
+  for (int i = 0; i < 800; ++i) states.insert(states.end(), {7.5f, 0.3f, 0.01f});
+  io::write_npy(path("s75.npy"), {800, 3}, states);
+  const std::string rest = " --trajectories " + path("f.npy") + " --epsilon 1,2,4 --metric mean --quiet";
+  const auto dyn = run("trajset coverage --set " + path("small.json") + " --states " + path("s75.npy") + rest);
+  ASSERT_EQ(dyn.exit_code, 0) << dyn.err;
+  const auto e = run("trajset expand --set " + path("small.json") + " --speed 7.5 --out " + path("at.npy"));
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const auto fix = run("trajset coverage --set " + path("at.npy") + rest);
+  ASSERT_EQ(fix.exit_code, 0) << fix.err;
+  const json a = json::parse(dyn.last_line()), b = json::parse(fix.last_line());
+  EXPECT_EQ(a.at("kind"), "hybrid");
+  EXPECT_EQ(b.at("kind"), "fixed");
+  for (const char* key : {"covered", "nearest_distance_m", "mean_nearest_distance_m", "k", "n", "elements_per_agent"}) {
+    EXPECT_EQ(a.at(key), b.at(key)) << key;
+  }
+  EXPECT_GT(a.at("covered")[2].get<double>(), a.at("covered")[0].get<double>());
+  // --states with a fixed set: checked, and ignored (a fixed set is the same at every speed).
+  const auto with_states = run("trajset coverage --set " + path("at.npy") + " --states " + path("s.npy") + rest);
+  ASSERT_EQ(with_states.exit_code, 0) << with_states.err;
+  const json w = json::parse(with_states.last_line());
+  EXPECT_EQ(w.at("covered"), b.at("covered"));
+  EXPECT_EQ(w.at("nearest_distance_m"), b.at("nearest_distance_m"));
+  EXPECT_EQ(w.at("state_used"), json::array());
+}
+
+TEST_F(DynamicCli, CoverageBadInputNamesTheFlagOrFileAndWritesNothing) {
+  trajset::write_dynamic_set(path("small.json"), small_hybrid(futures_));
+  io::write_npy(path("s_short.npy"), {799, 3}, std::vector<float>(799 * 3, 1.0f));
+  io::write_npy(path("s_flat.npy"), {800, 2}, std::vector<float>(1600, 1.0f));
+  std::vector<float> states(800 * 3, 1.0f);
+  states[3 * 17] = NAN;
+  io::write_npy(path("s_nan.npy"), {800, 3}, states);
+  states[3 * 17] = 1.0f;
+  states[3 * 5] = -2.0f;
+  io::write_npy(path("s_neg.npy"), {800, 3}, states);
+  io::write_npy(path("f6.npy"), {800, 6, 2}, std::vector<float>(800 * 12, 0.0f));
+  std::vector<float> nan_futures = futures_.values();
+  nan_futures[2] = NAN;
+  io::write_npy(path("f_nan.npy"), {800, 12, 2}, nan_futures);
+  std::vector<std::string> before;
+  for (const auto& entry : fs::directory_iterator(dir_)) before.push_back(entry.path().filename().string());
+
+  const auto coverage = [&](const std::string& set, const std::string& rest) {
+    return run("trajset coverage --set " + path(set) + " --epsilon 2 --quiet" + rest);
+  };
+  const std::string futures = " --trajectories " + path("f.npy");
+  const auto no_states = coverage("small.json", futures);
+  expect_failure(no_states, "--states");
+  expect_failure(no_states, path("small.json"));
+  const auto short_states = coverage("small.json", futures + " --states " + path("s_short.npy"));
+  expect_failure(short_states, path("s_short.npy") + ": has shape (799, 3), expected (800, 3)");
+  expect_failure(short_states, path("f.npy"));
+  // Row counts are checked with a fixed set too, though its states are not used.
+  expect_failure(coverage("cand.npy", futures + " --states " + path("s_short.npy")), path("s_short.npy"));
+  expect_failure(coverage("small.json", futures + " --states " + path("s_flat.npy")), "shape (800, 2)");
+  expect_failure(coverage("small.json", futures + " --states " + path("s_nan.npy")),
+                 path("s_nan.npy") + ": row 17: speed is NaN");
+  expect_failure(coverage("small.json", futures + " --states " + path("s_neg.npy")),
+                 path("s_neg.npy") + ": row 5: speed");
+  expect_failure(coverage("small.json", futures + " --states " + path("missing.npy")),
+                 path("missing.npy") + ": no such file");
+  expect_failure(coverage("small.json", " --trajectories " + path("f6.npy") + " --states " + path("s.npy")),
+                 path("f6.npy") + ": has 6 points per trajectory");
+  expect_failure(coverage("small.json", " --trajectories " + path("f_nan.npy") + " --states " + path("s.npy")),
+                 path("f_nan.npy") + ": trajectory 0, point 1, x is NaN");
+  expect_failure(coverage("missing.json", futures + " --states " + path("s.npy")), "missing.json");
+  expect_failure(run("trajset coverage --set " + path("small.json") + futures + " --states " + path("s.npy") +
+                     " --epsilon 2,0"),
+                 "--epsilon");
+
+  std::vector<std::string> after;
+  for (const auto& entry : fs::directory_iterator(dir_)) after.push_back(entry.path().filename().string());
+  for (auto* names : {&before, &after}) {
+    std::erase_if(*names, [](const std::string& name) { return name == "cli.out" || name == "cli.err"; });
+    std::sort(names->begin(), names->end());
+  }
+  EXPECT_EQ(after, before);
 }
 
 TEST_F(TrajsetCli, ReadsThePublishedSets) {

@@ -48,6 +48,32 @@ TEST(Futures, KeepsFullFuturesSkipsShortOnesAndZeroesUnknownStates) {
   fs::remove_all(dir);
 }
 
+TEST(Futures, KeepsOnlyAgentsOnTheMapsAskedFor) {
+  // Every sample of the tiny world is on "boston-seaport".
+  const fs::path dir = covernet::testing::temp_dir("data_futures_maps");
+  TinyWorld().write(dir);
+  const Tables t = Tables::load(dir, "v1.0-tiny");
+  const PredictHelper h(t);
+  FutureSetOptions options;
+  options.horizon = 2;
+  options.future_s = 1.0;
+  const std::vector<std::string> tokens = {TinyWorld::agent(0), TinyWorld::agent(3)};
+  options.only_maps = {"boston-seaport"};
+  EXPECT_EQ(collect_futures(h, tokens, options).tokens.size(), 2u);
+  options.only_maps = {"singapore-onenorth"};
+  SplitFutures none = collect_futures(h, tokens, options);
+  EXPECT_TRUE(none.tokens.empty());
+  EXPECT_EQ(none.skipped_map, 2u);
+  options.only_maps.clear();
+  options.except_maps = {"boston-seaport"};
+  none = collect_futures(h, tokens, options);
+  EXPECT_TRUE(none.tokens.empty());
+  EXPECT_EQ(none.skipped_map, 2u);
+  options.except_maps = {"singapore-onenorth"};
+  EXPECT_EQ(collect_futures(h, tokens, options).tokens.size(), 2u);
+  fs::remove_all(dir);
+}
+
 TEST(Futures, OptionsAreValidated) {
   FutureSetOptions o;
   EXPECT_EQ(o.validate(), "");

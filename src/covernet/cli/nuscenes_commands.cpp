@@ -143,6 +143,7 @@ int run_helper(const HelperArgs& a) {
 
 struct FuturesArgs : DatasetArgs {
   std::string split, out, states_out;
+  std::vector<std::string> only_maps, except_maps;
 };
 
 int run_futures(const FuturesArgs& a) {
@@ -154,10 +155,14 @@ int run_futures(const FuturesArgs& a) {
   const ns::PredictHelper helper(t);
   ns::FutureSetOptions options;
   options.show_progress = !a.quiet;
+  options.only_maps = a.only_maps;
+  options.except_maps = a.except_maps;
   const ns::SplitFutures f = ns::collect_futures(helper, split.tokens, options);
   if (f.tokens.empty()) {
     throw InputError("split '" + a.split + "' (" + split.source + ") has no agent with " +
-                     std::to_string(options.horizon) + " future points: nothing to write");
+                     std::to_string(options.horizon) + " future points" +
+                     (f.skipped_map > 0 ? " on the maps asked for (--maps / --except-maps)" : "") +
+                     ": nothing to write");
   }
   const std::size_t n = f.tokens.size();
   io::write_npy(a.out, {n, f.horizon, 2}, f.futures);
@@ -167,6 +172,7 @@ int run_futures(const FuturesArgs& a) {
                   {"n", n},
                   {"horizon", f.horizon},
                   {"skipped_short", f.skipped_short},
+                  {"skipped_map", f.skipped_map},
                   {"seconds", seconds_since(start)},
                   {"out", a.out}};
   if (!a.states_out.empty()) {
@@ -217,6 +223,9 @@ void add_nuscenes_commands(CLI::App& app, Action& action) {
     c->add_option("--out", args->out, "Futures [N, 12, 2] float32 .npy")->required();
     c->add_option("--states-out", args->states_out,
                   "Present states [N, 3] (speed m/s, accel m/s^2, yaw rate rad/s; NaN -> 0) float32 .npy");
+    c->add_option("--maps", args->only_maps, "Only agents on these maps, comma separated (held-out places)")
+        ->delimiter(',');
+    c->add_option("--except-maps", args->except_maps, "No agents on these maps, comma separated")->delimiter(',');
     c->callback([&action, args] { action = [args] { return run_futures(*args); }; });
   }
 }

@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -17,6 +18,7 @@
 #include "covernet/trajset/distance.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
+#include "covernet/trajset/generalization.hpp"
 #include "covernet/trajset/hybrid_set.hpp"
 #include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
@@ -447,6 +449,118 @@ void write_curve_png(const std::string& path, const json& summary, std::size_t n
   viz::draw_line_plot(series, options).save_png(path);
 }
 
+struct GeneralizationArgs {
+  std::string train, test, test_states, out, png;
+  std::vector<double> epsilons{1.0, 2.0, 3.0, 4.0, 5.0, 8.0};
+  std::vector<double> at{1.0, 2.0, 4.0};
+  std::vector<std::string> families{"fixed", "dynamic", "hybrid", "hybrid_profiles_first"};
+  DynamicFlags flags;  // --states: the train futures' states
+  bool quiet = false;
+};
+
+// "%g" of a distance: 2 -> "2", 2.5 -> "2.5".
+std::string format_distance(double m) {
+  char d[32];
+  std::snprintf(d, sizeof d, "%g", m);
+  return d;
+}
+
+// PATH.png -> PATH_at2m.png: one figure per distance of --at.
+std::string png_at(const std::string& png, double at_m) {
+  const std::filesystem::path p(png);
+  return (p.parent_path() / (p.stem().string() + "_at" + format_distance(at_m) + "m" + p.extension().string()))
+      .string();
+}
+
+// Coverage of the held-out futures at `at_m` against elements per agent, one curve per
+// family (its points the build epsilons, ascending).
+void write_generalization_png(const std::string& path, const GeneralizationReport& r, std::size_t at_index) {
+  std::vector<viz::LineSeries> series;
+  std::vector<std::string> families;
+  for (const GeneralizationRow& row : r.rows) {
+    if (std::find(families.begin(), families.end(), row.family) == families.end()) families.push_back(row.family);
+  }
+  for (const std::string& family : families) {
+    viz::LineSeries s;
+    s.label = family;
+    std::vector<std::pair<double, double>> points;  // drawn in order of elements
+    for (const GeneralizationRow& row : r.rows) {
+      if (row.family == family) points.emplace_back(static_cast<double>(row.elements), row.coverage[at_index]);
+    }
+    std::sort(points.begin(), points.end());
+    for (const auto& [x, y] : points) {
+      s.x.push_back(x);
+      s.y.push_back(y);
+    }
+    series.push_back(std::move(s));
+  }
+  viz::LinePlotOptions options;
+  const std::string at = format_distance(r.at_m[at_index]);
+  options.title = std::string("Held-out coverage at ") + at + " m: " + std::to_string(r.n_test) +
+                  " test futures, sets built from " + std::to_string(r.n_train);
+  options.x_label = "elements per agent";
+  options.y_label = "fraction of held-out futures within " + at + " m";
+  options.legend_at = "lower right";
+  viz::draw_line_plot(series, options).save_png(path);
+}
+
+int run_generalization(const GeneralizationArgs& a) {
+  check_epsilons(a.epsilons, "--epsilons");
+  check_epsilons(a.at, "--at");
+  if (!a.out.empty()) check_output_path(a.out, "--out");
+  if (!a.png.empty()) {
+    for (double at : a.at) check_output_path(png_at(a.png, at), "--png");
+  }
+  const DynamicInput train = load_dynamic_input(a.train, a.flags, a.quiet);
+  DynamicFlags test_flags = a.flags;
+  test_flags.states = a.test_states;
+  const DynamicInput test = load_dynamic_input(a.test, test_flags, /*quiet=*/true);
+  if (test.candidates.horizon() != train.candidates.horizon()) {
+    throw InputError(located(a.test, "has " + std::to_string(test.candidates.horizon()) + " points per future, " +
+                                         a.train + " " + std::to_string(train.candidates.horizon())));
+  }
+  GeneralizationOptions options;
+  options.build_epsilons_m = a.epsilons;
+  options.at_m = a.at;
+  options.families = a.families;
+  options.model = train.options.model;
+  options.show_progress = !a.quiet;
+  if (const std::string p = options.validate(); !p.empty()) throw InputError("--families/--epsilons/--at: " + p);
+  const GeneralizationReport r =
+      held_out_coverage(train.candidates, train.speeds, test.candidates, test.speeds, train.profiles, options);
+  json rows = json::array();
+  for (const GeneralizationRow& row : r.rows) {
+    json coverage = json::object();
+    for (std::size_t i = 0; i < r.at_m.size(); ++i) coverage[format_distance(r.at_m[i])] = row.coverage[i];
+    rows.push_back({{"family", row.family},
+                    {"build_epsilon_m", row.build_epsilon_m},
+                    {"elements_per_agent", row.elements},
+                    {"elements_dynamic", row.elements_dynamic},
+                    {"held_out_coverage", coverage},
+                    {"train_coverage", row.train_coverage},
+                    {"build_seconds", row.build_seconds}});
+  }
+  json summary = {{"command", "trajset generalization"},
+                  {"train", a.train},
+                  {"test", a.test},
+                  {"n_train", r.n_train},
+                  {"n_test", r.n_test},
+                  {"n_profiles_grid", r.n_profiles_grid},
+                  {"at_m", r.at_m},
+                  {"rows", rows}};
+  if (!a.png.empty()) {
+    json pngs = json::array();
+    for (std::size_t i = 0; i < r.at_m.size(); ++i) {
+      write_generalization_png(png_at(a.png, r.at_m[i]), r, i);
+      pngs.push_back(png_at(a.png, r.at_m[i]));
+    }
+    summary["png"] = pngs;
+  }
+  if (!a.out.empty()) io::write_text_atomic(a.out, summary.dump(2) + "\n");
+  print_summary(summary);
+  return 0;
+}
+
 int run_curve(const CurveArgs& a) {
   check_epsilons(a.epsilons, "--epsilons");
   if (!a.out.empty()) check_output_path(a.out, "--out");
@@ -643,6 +757,30 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     add_dynamic_flags(c, args->flags, /*states_required=*/false);
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_curve(*args); }; });
+  }
+  {
+    auto args = std::make_shared<GeneralizationArgs>();
+    CLI::App* c = trajset->add_subcommand(
+        "generalization",
+        "Held-out protocol: build every set family from train futures, measure coverage of test futures");
+    c->add_option("--train", args->train, "Train futures [N, T, 2] (.npy | .pkl): the sets are built from them")
+        ->required();
+    c->add_option("--test", args->test, "Held-out futures [M, T, 2] from other scenes or places")->required();
+    c->add_option("--test-states", args->test_states, "States [M, 3] of the held-out futures (.npy)")->required();
+    c->add_option("--epsilons", args->epsilons, "Build tolerances, m, comma separated")
+        ->delimiter(',')
+        ->capture_default_str();
+    c->add_option("--at", args->at, "Coverage measured within these distances, m, comma separated")
+        ->delimiter(',')
+        ->capture_default_str();
+    c->add_option("--families", args->families, "fixed, dynamic, hybrid, hybrid_profiles_first (comma separated)")
+        ->delimiter(',')
+        ->capture_default_str();
+    c->add_option("--out", args->out, "Report JSON");
+    c->add_option("--png", args->png, "Figures: PATH_at<d>m.png for each distance of --at");
+    add_dynamic_flags(c, args->flags, /*states_required=*/true);
+    c->add_flag("--quiet", args->quiet, "No progress on stderr");
+    c->callback([&action, args] { action = [args] { return run_generalization(*args); }; });
   }
   {
     auto args = std::make_shared<DynamicArgs>();

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "covernet/core/error.hpp"
+#include "covernet/trajset/coverage.hpp"
 #include "covernet/trajset/detail/profile_cover.hpp"
 #include "covernet/trajset/detail/profile_table.hpp"
 #include "covernet/trajset/detail/support.hpp"
@@ -114,27 +115,12 @@ std::vector<float> speeds_from_states(std::span<const float> states, std::size_t
 
 std::vector<double> nearest_in_dynamic_set(const DynamicSet& set, const TrajectorySet& candidates,
                                            std::span<const float> speeds_mps) {
-  if (speeds_mps.size() != candidates.size()) {
-    throw InputError("nearest_in_dynamic_set: " + std::to_string(speeds_mps.size()) + " speeds for " +
-                     std::to_string(candidates.size()) + " candidates");
+  if (set.size() == 0) {  // nothing is near: every candidate is infinitely far (speeds still checked)
+    set.materialise_many(speeds_mps);
+    return std::vector<double>(candidates.size(), std::numeric_limits<double>::infinity());
   }
-  // Everything materialise checks, before the parallel loop (no throw inside it): the
-  // speeds, and (with no speed) the model, the profiles and the fixed part.
-  for (float v : speeds_mps) detail::check_speed(v);
-  set.materialise_many({});
-  const std::size_t n = candidates.size();
-  std::vector<double> out(n, std::numeric_limits<double>::infinity());
-#pragma omp parallel for schedule(dynamic, 8)
-  for (std::size_t i = 0; i < n; ++i) {
-    const TrajectorySet elements = set.materialise(speeds_mps[i]);
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < elements.size(); ++k) {
-      best = std::min(best, trajectory_distance_bounded(candidates.trajectory(i), elements.trajectory(k),
-                                                        Metric::kMax, best));
-    }
-    out[i] = best;
-  }
-  return out;
+  return coverage_of_dynamic_set(set, candidates, speeds_mps, {}, Metric::kMax, /*show_progress=*/false)
+      .nearest.distance_m;
 }
 
 }  // namespace covernet::trajset

@@ -104,7 +104,9 @@ std::vector<float> speeds_from_states(std::span<const float> states, std::size_t
                                       const std::string& where);
 
 // For each candidate, the max point-wise distance to its nearest element of `set`
-// materialised at the candidate's speed (an independent check of a cover).
+// materialised at the candidate's speed (an independent check of a cover; infinite when
+// the set has no elements): the distances of coverage.hpp's coverage_of_dynamic_set, which
+// also gives the nearest elements, the other metrics and the coverage figures.
 std::vector<double> nearest_in_dynamic_set(const DynamicSet& set, const TrajectorySet& candidates,
                                            std::span<const float> speeds_mps);
 

@@ -1,5 +1,6 @@
 #include "covernet/data/nuscenes/futures.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "covernet/core/error.hpp"
@@ -33,6 +34,13 @@ SplitFutures collect_futures(const PredictHelper& helper, const std::vector<std:
   for (std::size_t i = 0; i < tokens.size(); ++i) {
     const AgentSample s = helper.agent_sample(tokens[i], sample_options);
     progress.update(i + 1);
+    const auto listed = [&](const std::vector<std::string>& maps) {
+      return std::find(maps.begin(), maps.end(), s.map_name) != maps.end();
+    };
+    if ((!options.only_maps.empty() && !listed(options.only_maps)) || listed(options.except_maps)) {
+      ++out.skipped_map;
+      continue;
+    }
     if (s.future_agent.size() < options.horizon) {
       ++out.skipped_short;
       continue;

@@ -25,6 +25,8 @@ struct FutureSetOptions {
   double future_s = 6.0;       // seconds asked of the helper
   double max_time_diff_s = 1.5;
   bool show_progress = false;
+  // Keep only agents on these maps (empty: any) and none on those: held-out places.
+  std::vector<std::string> only_maps, except_maps;
   std::string validate() const;
 };
 
@@ -34,6 +36,7 @@ struct SplitFutures {
   std::vector<float> states;         // N * 3
   std::size_t horizon = 0;
   std::size_t skipped_short = 0;
+  std::size_t skipped_map = 0;  // left out by only_maps / except_maps
   std::array<std::size_t, 3> unknown_states{};  // NaN -> 0 per column
 };
 

@@ -1,0 +1,59 @@
+#pragma once
+// The held-out protocol for trajectory sets: a set is only as good as its coverage of
+// futures it has never seen. Every family is built from the train futures, at each of a
+// list of epsilons, and measured on test futures from other scenes or places: coverage
+// at a few distances against the elements an agent gets (the set's size for it). Plotted
+// as coverage versus elements per agent, each family is a curve; the lower-right the
+// better (the Pareto view).
+//
+// Families: "fixed" (the greedy cover of the train futures), "dynamic" (pruned control
+// profiles, each test future measured from its own speed), "hybrid" (the joint greedy,
+// hybrid_set.hpp's default: the smallest of joint, profiles-first and fixed) and
+// "hybrid_profiles_first" (the paper's order).
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "covernet/trajset/control_profiles.hpp"
+#include "covernet/trajset/dynamic_set.hpp"
+#include "covernet/trajset/trajectory_set.hpp"
+
+namespace covernet::trajset {
+
+struct GeneralizationOptions {
+  std::vector<double> build_epsilons_m{1.0, 2.0, 3.0, 4.0, 5.0, 8.0};  // each family at each
+  std::vector<double> at_m{1.0, 2.0, 4.0};                              // coverage measured at
+  std::vector<std::string> families{"fixed", "dynamic", "hybrid", "hybrid_profiles_first"};
+  DynamicSetModel model;  // of the dynamic families (its horizon is set to the futures')
+  bool show_progress = true;
+
+  std::string validate() const;  // empty when usable, else "<field> = <value>: <rule>"
+};
+
+// One set: a family built at one epsilon, measured on the test futures.
+struct GeneralizationRow {
+  std::string family;
+  double build_epsilon_m = 0.0;
+  std::size_t elements = 0;          // per agent (the same for every agent of these families)
+  std::size_t elements_dynamic = 0;  // of which control profiles
+  std::vector<double> coverage;      // per options.at_m: fraction of test futures within it
+  double train_coverage = 0.0;       // fraction of the train futures it covers at build_epsilon_m
+  double build_seconds = 0.0;
+};
+
+struct GeneralizationReport {
+  std::size_t n_train = 0, n_test = 0, n_profiles_grid = 0;
+  std::vector<double> at_m;
+  std::vector<GeneralizationRow> rows;  // family by family, epsilons ascending
+};
+
+// Throws InputError for invalid options, unknown families, horizons that differ, speeds
+// that are not one per future, and non-finite futures or speeds.
+GeneralizationReport held_out_coverage(const TrajectorySet& train, std::span<const float> train_speeds_mps,
+                                       const TrajectorySet& test, std::span<const float> test_speeds_mps,
+                                       const std::vector<ControlProfile>& profiles,
+                                       const GeneralizationOptions& options);
+
+}  // namespace covernet::trajset

@@ -1,0 +1,99 @@
+// The held-out protocol: families built from train futures, measured on other futures.
+
+#include "covernet/trajset/generalization.hpp"
+
+#include <gtest/gtest.h>
+
+#include "covernet/core/error.hpp"
+#include "covernet/trajset/fixed_cover.hpp"
+#include "dynamic_test_sets.hpp"
+
+namespace covernet::trajset {
+namespace {
+
+// Trajectories of 2 points all at x = xs[i]: the max point-wise distance of two is |x_i - x_j|.
+TrajectorySet on_a_line(const std::vector<float>& xs) {
+  std::vector<float> v;
+  for (float x : xs) v.insert(v.end(), {x, 1.0f, x, 2.0f});
+  return TrajectorySet(xs.size(), 2, v);
+}
+
+GeneralizationOptions quiet(std::vector<std::string> families) {
+  GeneralizationOptions o;
+  o.families = std::move(families);
+  o.show_progress = false;
+  return o;
+}
+
+TEST(HeldOutCoverage, AFixedSetOnALineByHand) {
+  // Train {0, 0.5, 10}, epsilon 1: the greedy cover is {0.5, 10} (0.5 covers 0 and itself).
+  // Test {0.5, 5, 9.2}: within 1 m: 0.5 (0) and 9.2 (0.8): 2/3; within 4 m the same; 5 is
+  // 4.5 m from 0.5 and 5 m from 10, so within 5 m all three.
+  const TrajectorySet train = on_a_line({0.0f, 0.5f, 10.0f});
+  const TrajectorySet test = on_a_line({0.5f, 5.0f, 9.2f});
+  GeneralizationOptions o = quiet({"fixed"});
+  o.build_epsilons_m = {1.0};
+  o.at_m = {1.0, 4.0, 5.0};
+  const std::vector<float> train_speeds(3, 1.0f), test_speeds(3, 1.0f);
+  const GeneralizationReport r = held_out_coverage(train, train_speeds, test, test_speeds, {}, o);
+  ASSERT_EQ(r.rows.size(), 1u);
+  EXPECT_EQ(r.rows[0].family, "fixed");
+  EXPECT_EQ(r.rows[0].elements, 2u);
+  EXPECT_EQ(r.rows[0].coverage, (std::vector<double>{2.0 / 3.0, 2.0 / 3.0, 1.0}));
+  EXPECT_EQ(r.rows[0].train_coverage, 1.0);
+  EXPECT_EQ(r.n_train, 3u);
+  EXPECT_EQ(r.n_test, 3u);
+}
+
+TEST(HeldOutCoverage, EveryFamilyCoversItsOwnTrainFuturesAndMoreElementsCoverMore) {
+  const auto train = testing::sampled_with_speeds(800, 3);
+  const auto test = testing::sampled_with_speeds(400, 4);  // other futures of the same sampler
+  GeneralizationOptions o = quiet({"fixed", "dynamic", "hybrid", "hybrid_profiles_first"});
+  o.build_epsilons_m = {4.0, 2.0};  // sorted ascending in the report
+  o.at_m = {2.0, 4.0};
+  const GeneralizationReport r =
+      held_out_coverage(train.futures, train.speeds, test.futures, test.speeds, testing::small_grid(), o);
+  ASSERT_EQ(r.rows.size(), 8u);
+  for (const GeneralizationRow& row : r.rows) {
+    SCOPED_TRACE(row.family + " at " + std::to_string(row.build_epsilon_m));
+    ASSERT_EQ(row.coverage.size(), 2u);
+    EXPECT_LE(row.coverage[0], row.coverage[1]);  // within 2 m implies within 4 m
+    if (row.family != "dynamic") {
+      EXPECT_EQ(row.train_coverage, 1.0);  // covers its candidates by construction
+    }
+    if (row.family == "fixed") {
+      EXPECT_EQ(row.elements_dynamic, 0u);
+    }
+    if (row.family == "dynamic") {
+      EXPECT_EQ(row.elements, row.elements_dynamic);
+    }
+  }
+  EXPECT_EQ(r.rows[0].build_epsilon_m, 2.0);
+  EXPECT_EQ(r.rows[1].build_epsilon_m, 4.0);
+  // The fixed set built at 2 m has more elements than at 4 m and covers more within 2 m.
+  EXPECT_GT(r.rows[0].elements, r.rows[1].elements);
+  EXPECT_GE(r.rows[0].coverage[0], r.rows[1].coverage[0]);
+  // Measured on its own train futures, a fixed set covers all of them within its epsilon.
+  const GeneralizationReport self =
+      held_out_coverage(train.futures, train.speeds, train.futures, train.speeds, testing::small_grid(), o);
+  EXPECT_EQ(self.rows[0].coverage[0], 1.0);  // fixed at 2 m, within 2 m
+  EXPECT_EQ(self.rows[5].coverage[1], 1.0);  // hybrid at 4 m, within 4 m
+}
+
+TEST(HeldOutCoverage, BadInputIsRefusedNamingWhat) {
+  const TrajectorySet a = on_a_line({0.0f, 1.0f});
+  const std::vector<float> two(2, 1.0f), one(1, 1.0f);
+  GeneralizationOptions o = quiet({"fixed", "lstm"});
+  EXPECT_NE(o.validate().find("families: 'lstm' is not one of"), std::string::npos) << o.validate();
+  EXPECT_THROW(held_out_coverage(a, two, a, two, {}, o), InputError);
+  o = quiet({"fixed"});
+  o.at_m = {};
+  EXPECT_NE(o.validate().find("at_m = []"), std::string::npos);
+  o = quiet({"fixed"});
+  EXPECT_THROW(held_out_coverage(a, one, a, two, {}, o), InputError);
+  const TrajectorySet longer(1, 3, std::vector<float>(6, 0.0f));
+  EXPECT_THROW(held_out_coverage(a, two, longer, one, {}, o), InputError);
+}
+
+}  // namespace
+}  // namespace covernet::trajset
