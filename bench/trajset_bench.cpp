@@ -15,7 +15,7 @@
 // A plain program rather than Google Benchmark: the figures that matter are a
 // comparison with an external process and per-case peak memory.
 //
-// Usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--reference PATH/setcover_ref.py]
+// Usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--joint-only] [--reference PATH/setcover_ref.py]
 //                      [--python PYTHON]
 
 #include <sys/resource.h>
@@ -36,6 +36,8 @@
 #include "covernet/trajset/candidate_sampler.hpp"
 #include "covernet/trajset/control_profiles.hpp"
 #include "covernet/trajset/coverage.hpp"
+#include "covernet/trajset/detail/joint_cover.hpp"
+#include "covernet/trajset/detail/neighbor_index.hpp"
 #include "covernet/trajset/detail/profile_cover.hpp"
 #include "covernet/trajset/detail/profile_table.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
@@ -220,6 +222,52 @@ void dynamic_hybrid_section() {
   }
 }
 
+// Section 5: the joint greedy hybrid against the paper's order and the fixed cover, in the
+// same run: sizes and seconds per stage (the relation is shared by both hybrids).
+void joint_hybrid_section(const std::vector<std::size_t>& sizes) {
+  const std::vector<ControlProfile> profiles = make_control_profiles(ControlGridOptions{});
+  const DynamicSetModel model;
+  for (std::size_t n : sizes) {
+    CandidateSamplerOptions sampler;
+    sampler.count = n;
+    sampler.seed = 2020;
+    const SampledCandidates sampled = sample_candidates(sampler);
+    const std::vector<float> speeds = speeds_from_states(sampled.states, n, "states");
+    std::printf("\n== joint hybrid vs profiles first vs fixed, %zu candidates, %zu profiles ==\n", n, profiles.size());
+    const auto t0 = std::chrono::steady_clock::now();
+    const detail::ProfileTable table(model, profiles, speeds);
+    std::printf("profile table %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::printf("%8s %9s | %8s %8s %9s | %8s %8s %9s | %8s %9s\n", "epsilon", "relation", "joint K", "of dyn",
+                "joint s", "paper K", "of dyn", "paper s", "fixed K", "fixed s");
+    for (double eps : {2.0, 4.0}) {
+      const detail::CoverRelation relation = detail::profile_cover_relation(table, sampled.futures, speeds, eps, false);
+      DynamicCoverOptions options;
+      options.epsilon_m = eps;
+      options.show_progress = false;
+      auto start = std::chrono::steady_clock::now();
+      const detail::NeighborIndex index(sampled.futures, eps);
+      const detail::JointCoverResult joint = detail::joint_greedy_cover(relation, index, options);
+      const double joint_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      start = std::chrono::steady_clock::now();
+      const DynamicCoverResult cover = detail::greedy_profile_cover(relation, options);
+      std::vector<std::size_t> left;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!cover.covered[i]) left.push_back(i);
+      }
+      FixedCoverOptions fixed;
+      fixed.epsilon_m = eps;
+      fixed.show_progress = false;
+      const FixedCoverResult leftovers = greedy_cover(sampled.futures.subset(left), fixed);
+      const double paper_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const FixedCoverResult all_fixed = greedy_cover(sampled.futures, fixed);
+      std::printf("%8.1f %8.2fs | %8zu %8zu %8.2fs | %8zu %8zu %8.2fs | %8zu %8.2fs\n", eps, relation.seconds,
+                  joint.profiles.size() + joint.fixed.size(), joint.profiles.size(), joint_s,
+                  cover.chosen.size() + leftovers.chosen.size(), cover.chosen.size(), paper_s,
+                  all_fixed.chosen.size(), all_fixed.seconds);
+    }
+  }
+}
+
 // Section 4: coverage of a hybrid set at each held-out trajectory's speed.
 void state_coverage_section() {
   constexpr std::size_t kCandidates = 20000, kHeldOut = 10000, kOldWaySample = 500;
@@ -287,6 +335,7 @@ int main(int argc, char** argv) {
   bool quick = false;
   bool dynamic_only = false;  // section 3 alone
   bool coverage_only = false;  // section 4 alone
+  bool joint_only = false;     // section 5 alone
   fs::path script = fs::path(COVERNET_SHARED_DATA) / ".." / "bench" / "setcover_ref.py";
   std::string python = "/usr/bin/python3";
   for (int i = 1; i < argc; ++i) {
@@ -296,11 +345,12 @@ int main(int argc, char** argv) {
     if (arg == "--quick") quick = true;
     else if (arg == "--dynamic-only") dynamic_only = true;
     else if (arg == "--coverage-only") coverage_only = true;
+    else if (arg == "--joint-only") joint_only = true;
     else if (arg == "--reference" && i + 1 < argc) script = argv[++i];
     else if (arg == "--python" && i + 1 < argc) python = argv[++i];
     else {
-      std::cerr << "usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--reference setcover_ref.py]"
-                   " [--python PY]\n";
+      std::cerr << "usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--joint-only]"
+                   " [--reference setcover_ref.py] [--python PY]\n";
       return 2;
     }
   }
@@ -311,6 +361,12 @@ int main(int argc, char** argv) {
   }
   if (coverage_only) {
     state_coverage_section();
+    return 0;
+  }
+  const std::vector<std::size_t> joint_sizes = quick ? std::vector<std::size_t>{20000}
+                                                     : std::vector<std::size_t>{20000, 200000};
+  if (joint_only) {
+    joint_hybrid_section(joint_sizes);
     return 0;
   }
   if (fs::exists(script)) {
@@ -328,5 +384,6 @@ int main(int argc, char** argv) {
   }
   dynamic_hybrid_section();
   state_coverage_section();
+  joint_hybrid_section(joint_sizes);
   return 0;
 }

@@ -204,6 +204,29 @@ TEST(ExperimentConfig, ATrainingBlockIsCheckedWhenTheConfigLoads) {
   EXPECT_NE(e.find("cfg.json: " + at + ".model.matching: 'l1' is not one of mean, max, rms"), std::string::npos) << e;
 }
 
+TEST(ExperimentConfig, SetFilesAreSetsOfTheStudy) {
+  json j = minimal();
+  j["sets"] = {{"files", {{{"name", "published_eps4"}, {"path", "shared/epsilon_4.pkl"}},
+                          {{"name", "mine"}, {"path", "hyb.json"}}}}};
+  j["models"].push_back({{"name", "cn"}, {"kind", "covernet"}, {"set", "published_eps4"}});
+  const ExperimentConfig c = parse_experiment_config(j, "cfg.json");
+  ASSERT_EQ(c.sets.files.size(), 2u);
+  const auto specs = set_specs(c.sets);
+  const SetSpec& published = specs[specs.size() - 2];
+  EXPECT_EQ(published.name, "published_eps4");
+  EXPECT_EQ(published.kind, SetKind::kFixed);
+  EXPECT_EQ(published.source, "shared/epsilon_4.pkl");
+  EXPECT_EQ(published.file(), "sets/published_eps4.npy");
+  EXPECT_EQ(specs.back().kind, SetKind::kDynamic);  // a set JSON: dynamic or hybrid, as the file says
+  EXPECT_EQ(specs.back().file(), "sets/mine.json");
+  EXPECT_EQ(c.find_model("cn")->training.model.trajectory_set, "sets/published_eps4.npy");
+  j["sets"]["files"][1]["name"] = "../up";
+  EXPECT_NE(error_of(j).find("cfg.json: sets.files[1].name: '../up' cannot be a file name"), std::string::npos)
+      << error_of(j);
+  j["sets"]["files"][1] = {{"name", "x"}};
+  EXPECT_NE(error_of(j).find("cfg.json: sets.files[1].path: is required"), std::string::npos) << error_of(j);
+}
+
 TEST(ExperimentConfig, NullIsRefusedAsInTheTrainingConfig) {
   json j = minimal();
   j["evaluation"] = {{"max_samples", nullptr}};

@@ -169,6 +169,46 @@ TEST_F(ExperimentRun, AChangedEvaluationRerunsOnlyEvaluationAndReport) {
   fs::remove_all(d);
 }
 
+TEST_F(ExperimentRun, SetFilesJoinTheStudyNextToTheSetsItBuilds) {
+  const fs::path d = testing::temp_dir("experiment_set_files");
+  fs::copy(*dir_, d, fs::copy_options::recursive);
+  // The study's own fixed and hybrid sets, as a user would bring files of theirs.
+  const fs::path mine = testing::temp_dir("experiment_user_sets");
+  fs::copy_file(d / "sets" / "fixed_eps8.npy", mine / "mine.npy");
+  fs::copy_file(d / "sets" / "hybrid_eps4.json", mine / "mine.json");
+  json j = testing::tiny_experiment_config(built_with_training());
+  j["sets"]["files"] = {{{"name", "user_fixed"}, {"path", (mine / "mine.npy").string()}},
+                        {{"name", "user_hybrid"}, {"path", (mine / "mine.json").string()}}};
+  const json summary = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
+  // Only the two file sets and the report are new work.
+  EXPECT_EQ(stages_that(summary, "ran"), (std::set<std::string>{"set/user_fixed", "set/user_hybrid", "report"}));
+  auto record = [&](const std::string& stage) {
+    return json::parse(io::read_file(d / "stages" / (stage + ".done.json"))).at("summary");
+  };
+  // The same sets, measured on the same val futures: the same sizes and coverage.
+  const json built_fixed = record("set.fixed_eps8"), user_fixed = record("set.user_fixed");
+  EXPECT_EQ(user_fixed.at("k"), built_fixed.at("k"));
+  EXPECT_EQ(user_fixed.at("val_coverage"), built_fixed.at("val_coverage"));
+  EXPECT_EQ(user_fixed.at("kind"), "fixed");
+  const json built_hybrid = record("set.hybrid_eps4"), user_hybrid = record("set.user_hybrid");
+  EXPECT_EQ(user_hybrid.at("kind"), "hybrid");
+  EXPECT_EQ(user_hybrid.at("k"), built_hybrid.at("k"));
+  EXPECT_EQ(user_hybrid.at("val_coverage"), built_hybrid.at("val_coverage"));
+  EXPECT_NE(io::read_file(d / "results.md").find("| user_hybrid | hybrid |"), std::string::npos);
+  // A name used twice, or a file that is not a set, is refused naming the field.
+  j["sets"]["files"] = {{{"name", "fixed_eps8"}, {"path", (mine / "mine.npy").string()}}};
+  try {
+    parse_experiment_config(j, "tiny.json");
+    ADD_FAILURE() << "a set name used twice was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("tiny.json: sets.files: set name 'fixed_eps8' is used twice"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(d);
+  fs::remove_all(mine);
+}
+
 TEST(Experiment, AnInterruptedRunResumesWhereItStopped) {
   const fs::path d = testing::temp_dir("experiment_interrupt");
   ExperimentTestHooks hooks;

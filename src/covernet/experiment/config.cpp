@@ -59,7 +59,33 @@ SetsConfig parse_sets(ObjectReader& r) {
   r.numbers("coverage_epsilons_m", s.coverage_epsilons_m);
   r.numbers("picture_speeds_mps", s.picture_speeds_mps, /*allow_zero=*/true);
   r.string("control_grid", s.control_grid);
+  if (const nlohmann::json* files = r.get("files")) {
+    if (!files->is_array()) r.fail("files", "expected an array of {\"name\": ..., \"path\": ...}, got " + io::json_excerpt(*files));
+    for (std::size_t i = 0; i < files->size(); ++i) {
+      ObjectReader f((*files)[i], r.where(), r.path_of("files[" + std::to_string(i) + "]"));
+      SetFileEntry e;
+      f.require("name", "a string: the set's name in the study");
+      f.string("name", e.name);
+      f.require("path", "a string: a .pkl, .npy or set .json file");
+      f.path("path", e.path);
+      if (const std::string why = unsafe_file_stem_reason(e.name); !why.empty()) {
+        f.fail("name", "'" + e.name + "' cannot be a file name: " + why);
+      }
+      if (e.path.empty()) f.fail("path", "must not be empty");
+      f.finish();
+      s.files.push_back(std::move(e));
+    }
+  }
   if (s.coverage_epsilons_m.empty()) r.fail("coverage_epsilons_m", "needs at least one epsilon");
+  {
+    std::vector<std::string> names;
+    for (const SetSpec& spec : set_specs(s)) {
+      if (std::find(names.begin(), names.end(), spec.name) != names.end()) {
+        r.fail("files", "set name '" + spec.name + "' is used twice");
+      }
+      names.push_back(spec.name);
+    }
+  }
   r.finish();
   return s;
 }
@@ -225,13 +251,18 @@ std::string SetSpec::file() const { return "sets/" + name + (kind == SetKind::kF
 
 std::vector<SetSpec> set_specs(const SetsConfig& sets) {
   std::vector<SetSpec> out;
-  for (double e : sets.fixed_epsilons_m) out.push_back({"fixed_eps" + format_number(e), SetKind::kFixed, e, 0});
-  for (int k : sets.fixed_sizes) out.push_back({"fixed_k" + std::to_string(k), SetKind::kFixed, 0.0, k});
-  for (double e : sets.dynamic_epsilons_m) out.push_back({"dynamic_eps" + format_number(e), SetKind::kDynamic, e, 0});
+  for (double e : sets.fixed_epsilons_m) out.push_back({"fixed_eps" + format_number(e), SetKind::kFixed, e, 0, {}});
+  for (int k : sets.fixed_sizes) out.push_back({"fixed_k" + std::to_string(k), SetKind::kFixed, 0.0, k, {}});
+  for (double e : sets.dynamic_epsilons_m) out.push_back({"dynamic_eps" + format_number(e), SetKind::kDynamic, e, 0, {}});
   for (int k : sets.dynamic_sizes) {
-    out.push_back({"dynamic_k" + std::to_string(k), SetKind::kDynamic, sets.dynamic_sizes_epsilon_m, k});
+    out.push_back({"dynamic_k" + std::to_string(k), SetKind::kDynamic, sets.dynamic_sizes_epsilon_m, k, {}});
   }
-  for (double e : sets.hybrid_epsilons_m) out.push_back({"hybrid_eps" + format_number(e), SetKind::kHybrid, e, 0});
+  for (double e : sets.hybrid_epsilons_m) out.push_back({"hybrid_eps" + format_number(e), SetKind::kHybrid, e, 0, {}});
+  for (const SetFileEntry& f : sets.files) {
+    // A set JSON is dynamic or hybrid (the file says which); anything else a fixed set.
+    const bool json_file = f.path.extension() == ".json";
+    out.push_back({f.name, json_file ? SetKind::kDynamic : SetKind::kFixed, 0.0, 0, f.path});
+  }
   return out;
 }
 
@@ -305,7 +336,12 @@ json to_json(const SetsConfig& s) {
           {"curve_epsilons_m", s.curve_epsilons_m},
           {"coverage_epsilons_m", s.coverage_epsilons_m},
           {"picture_speeds_mps", s.picture_speeds_mps},
-          {"control_grid", s.control_grid}};
+          {"control_grid", s.control_grid},
+          {"files", [&] {
+             nlohmann::json files = nlohmann::json::array();
+             for (const SetFileEntry& f : s.files) files.push_back({{"name", f.name}, {"path", f.path.string()}});
+             return files;
+           }()}};
 }
 
 json to_json(const ExperimentConfig& c) {

@@ -51,6 +51,13 @@ struct DataConfig {
   std::string train_split = "train", val_split = "val";
 };
 
+// A set the study reads rather than builds: the published epsilon_{2,4,8}.pkl, any .npy
+// [K, T, 2], or a dynamic/hybrid set JSON of `covernet trajset dynamic|hybrid`.
+struct SetFileEntry {
+  std::string name;            // a safe file stem, unique among the study's sets
+  std::filesystem::path path;  // as written (relative to the working directory)
+};
+
 struct SetsConfig {
   std::vector<double> fixed_epsilons_m{2.0, 4.0, 8.0};
   std::vector<int> fixed_sizes;             // fixed_k<K>: MultiPath's fixed anchors
@@ -62,6 +69,7 @@ struct SetsConfig {
   std::vector<double> coverage_epsilons_m{1.0, 2.0, 4.0};  // coverage of the val futures
   std::vector<double> picture_speeds_mps{2.0, 8.0, 15.0};  // Fig. 7 dynamic pictures
   std::string control_grid;  // "lat=MIN:MAX:STEP,lon=..." (trajset's default when empty)
+  std::vector<SetFileEntry> files;  // sets read from files, next to those built
 };
 
 // One model of the study.
@@ -113,6 +121,7 @@ struct SetSpec {
   SetKind kind = SetKind::kFixed;
   double epsilon_m = 0.0;   // 0 for the _k sets of fixed kind (found by bisection)
   int max_size = 0;         // _k sets: at most this many elements
+  std::filesystem::path source;  // a set read from this file (SetsConfig::files); empty: built
   std::string file() const; // relative to RUN_DIR: sets/<name>.npy | .json
 };
 std::vector<SetSpec> set_specs(const SetsConfig& sets);

@@ -109,6 +109,7 @@ class Experiment {
   void stage_futures();
   void stage_sets();
   std::vector<double> build_fixed_set(const SetSpec& spec, const Futures& train, const Futures& val, json& summary);
+  std::vector<double> import_set(const SetSpec& spec, const Futures& val, json& summary);
   std::vector<double> build_dynamic_set(const SetSpec& spec, const Futures& train, const Futures& val,
                                         json& summary);
   void stage_curve();
@@ -344,26 +345,64 @@ std::vector<double> Experiment::build_dynamic_set(const SetSpec& spec, const Fut
   return trajset::nearest_in_dynamic_set(set, val.futures, val.speeds);
 }
 
+// A set read from a file (published .pkl, any .npy, a set JSON), written into RUN_DIR in
+// the study's own format; returns each val future's distance to it.
+std::vector<double> Experiment::import_set(const SetSpec& spec, const Futures& val, json& summary) {
+  summary["source"] = fs::absolute(spec.source).string();
+  summary["epsilon_m"] = 0.0;  // not built here: no epsilon of its own
+  if (spec.kind == SetKind::kFixed) {
+    const trajset::TrajectorySet set = trajset::read_trajectory_set(spec.source);
+    if (set.empty() || set.horizon() != val.futures.horizon()) {
+      throw InputError(located(spec.source.string(), "holds " + std::to_string(set.size()) + " trajectories of " +
+                                                         std::to_string(set.horizon()) + " points; the study needs " +
+                                                         std::to_string(val.futures.horizon()) + " (sets.files '" +
+                                                         spec.name + "')"));
+    }
+    trajset::write_trajectory_set_npy(run_dir() / spec.file(), set);
+    summary["k"] = set.size();
+    return trajset::nearest_elements(set, val.futures, trajset::Metric::kMax, false).distance_m;
+  }
+  const trajset::DynamicSet set = trajset::read_dynamic_set(spec.source);
+  if (set.size() == 0 || set.horizon() != val.futures.horizon()) {
+    throw InputError(located(spec.source.string(), "a set of " + std::to_string(set.size()) + " elements of " +
+                                                       std::to_string(set.horizon()) + " points; the study needs " +
+                                                       std::to_string(val.futures.horizon()) + " (sets.files '" +
+                                                       spec.name + "')"));
+  }
+  trajset::write_dynamic_set(run_dir() / spec.file(), set);
+  summary["kind"] = set.hybrid ? "hybrid" : "dynamic";
+  summary["epsilon_m"] = set.epsilon_m;
+  summary["k"] = set.size();
+  summary["k_dynamic"] = set.profiles.size();
+  summary["k_fixed"] = set.fixed.size();
+  return trajset::nearest_in_dynamic_set(set, val.futures, val.speeds);
+}
+
 void Experiment::stage_sets() {
   std::unique_ptr<Futures> train, val;  // read once, when a set needs building
   for (const SetSpec& spec : set_specs(config_.sets)) {
     const std::string kind(config::name(spec.kind));
-    const json inputs = versioned(
-        {{"futures", futures_hash_},
-         {"kind", kind},
-         {"epsilon_m", spec.epsilon_m},
-         {"max_size", spec.max_size},
-         {"control_grid", spec.kind == SetKind::kFixed ? std::string() : config_.sets.control_grid},
-         {"coverage_epsilons_m", config_.sets.coverage_epsilons_m}},
-        "set");
+    json hashed = {{"futures", futures_hash_},
+                   {"kind", kind},
+                   {"epsilon_m", spec.epsilon_m},
+                   {"max_size", spec.max_size},
+                   {"control_grid", spec.kind == SetKind::kFixed ? std::string() : config_.sets.control_grid},
+                   {"coverage_epsilons_m", config_.sets.coverage_epsilons_m}};
+    if (!spec.source.empty()) {
+      // A file's set: what it holds, not where it is (a changed file reruns the stage).
+      hashed["control_grid"] = "";
+      hashed["source_content"] = bytes_hash(io::read_file(spec.source));
+    }
+    const json inputs = versioned(hashed, "set");
     const auto& r = runner_.run("set/" + spec.name, inputs, "", [&](bool) {
       if (!train) {
         train = std::make_unique<Futures>(read_futures(run_dir(), "train"));
         val = std::make_unique<Futures>(read_futures(run_dir(), "val"));
       }
       json summary = {{"name", spec.name}, {"kind", kind}, {"file", spec.file()}};
-      const std::vector<double> nearest = spec.kind == SetKind::kFixed ? build_fixed_set(spec, *train, *val, summary)
-                                                                       : build_dynamic_set(spec, *train, *val, summary);
+      const std::vector<double> nearest = !spec.source.empty()          ? import_set(spec, *val, summary)
+                                          : spec.kind == SetKind::kFixed ? build_fixed_set(spec, *train, *val, summary)
+                                                                         : build_dynamic_set(spec, *train, *val, summary);
       // The float32 rule of the cover itself (trajset::within), as `covernet trajset coverage`.
       const std::vector<double> covered = trajset::coverage_at(nearest, config_.sets.coverage_epsilons_m);
       json coverage = json::array();

@@ -338,7 +338,10 @@ std::string sets_markdown(const std::vector<json>& sets, const std::vector<doubl
   md << "\n";
   for (const json& s : sets) {
     char eps[32];
-    std::snprintf(eps, sizeof eps, "%.3g", s.at("epsilon_m").get<double>());
+    // Sets read from files have no epsilon of their own (0): shown as "–".
+    const double epsilon_m = s.at("epsilon_m").get<double>();
+    std::snprintf(eps, sizeof eps, "%.3g", epsilon_m);
+    if (epsilon_m == 0.0) std::snprintf(eps, sizeof eps, "%s", "–");
     md << "| " << s.at("name").get<std::string>() << " | " << s.at("kind").get<std::string>() << " | " << eps << " | "
        << s.at("k").get<std::size_t>();
     if (s.contains("k_dynamic") && s.at("kind") == "hybrid") {
@@ -495,7 +498,10 @@ std::vector<std::string> write_report(const ReportInput& in) {
   html << "</tr>\n";
   for (const json& s : in.sets) {
     char eps[32];
-    std::snprintf(eps, sizeof eps, "%.3g", s.at("epsilon_m").get<double>());
+    // Sets read from files have no epsilon of their own (0): shown as "–".
+    const double epsilon_m = s.at("epsilon_m").get<double>();
+    std::snprintf(eps, sizeof eps, "%.3g", epsilon_m);
+    if (epsilon_m == 0.0) std::snprintf(eps, sizeof eps, "%s", "–");
     html << "<tr><td>" << html_escape(s.at("name").get<std::string>()) << "</td><td>"
          << html_escape(s.at("kind").get<std::string>()) << "</td><td>" << eps << "</td><td>"
          << s.at("k").get<std::size_t>() << "</td>";

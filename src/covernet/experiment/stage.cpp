@@ -15,8 +15,9 @@ namespace covernet::experiment {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string json_hash(const json& j) {
-  const std::string text = j.dump();
+std::string json_hash(const json& j) { return bytes_hash(j.dump()); }
+
+std::string bytes_hash(std::string_view text) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : text) {
     h ^= c;

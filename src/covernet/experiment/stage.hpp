@@ -17,13 +17,16 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 namespace covernet::experiment {
 
-// FNV-1a 64 of `j.dump()` (nlohmann::json sorts object keys: canonical), as 16 hex digits.
+// FNV-1a 64 of `bytes`, as 16 hex digits.
+std::string bytes_hash(std::string_view bytes);
+// bytes_hash of `j.dump()` (nlohmann::json sorts object keys: canonical).
 std::string json_hash(const nlohmann::json& j);
 
 // What a stage body returns.
