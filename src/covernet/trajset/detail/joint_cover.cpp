@@ -119,10 +119,29 @@ JointCoverResult joint_greedy_cover(const CoverRelation& relation, const Neighbo
     }
     for (std::uint32_t c : newly) covered[c] = 1;
     n_covered += newly.size();
-    // No element gains a candidate that is covered now.
-    for (std::uint32_t c : newly) {
-      for (std::uint32_t q : profiles_of.of(c)) --profile_count[q];
-      index.for_each_neighbor_position(index.position_of(c), [&](std::uint32_t k) { --fixed_count[index.original_index(k)]; });
+    // No element gains a candidate that is covered now. Sums are order-independent, so the
+    // parallel result is deterministic; small batches (most picks) stay on one thread, as
+    // in the fixed cover.
+    const auto m = static_cast<std::ptrdiff_t>(newly.size());
+    if (m <= 1024) {
+      for (std::uint32_t c : newly) {
+        for (std::uint32_t q : profiles_of.of(c)) --profile_count[q];
+        index.for_each_neighbor_position(index.position_of(c),
+                                         [&](std::uint32_t k) { --fixed_count[index.original_index(k)]; });
+      }
+    } else {
+#pragma omp parallel for schedule(dynamic, 16)
+      for (std::ptrdiff_t a = 0; a < m; ++a) {
+        const std::uint32_t c = newly[static_cast<std::size_t>(a)];
+        for (std::uint32_t q : profiles_of.of(c)) {
+#pragma omp atomic
+          profile_count[q] -= 1;
+        }
+        index.for_each_neighbor_position(index.position_of(c), [&](std::uint32_t k) {
+#pragma omp atomic
+          fixed_count[index.original_index(k)] -= 1;
+        });
+      }
     }
     progress.update(n_covered);
   }
