@@ -127,7 +127,11 @@ TEST(ReportExamples, AgentsSpreadOverTheTopSixtyPercentByOffset) {
   // Ten candidates, offsets 0..9 m (given out of order). Sorted by offset, largest first:
   // t9, t8, ..., t0. Three picks at quantiles 0.02, 0.22, 0.42 of ten: positions 0, 2, 4.
   std::vector<std::pair<double, std::string>> candidates;
-  for (int i : {3, 7, 0, 9, 1, 5, 8, 2, 6, 4}) candidates.push_back({i, "t" + std::to_string(i)});
+  for (int i : {3, 7, 0, 9, 1, 5, 8, 2, 6, 4}) {
+    std::string token = "t";  // (not "t" + to_string: GCC 12's false -Wrestrict at -O3)
+    token += std::to_string(i);
+    candidates.push_back({i, token});
+  }
   EXPECT_EQ(example_tokens(candidates, 3), (std::vector<std::string>{"t9", "t7", "t5"}));
   // One pick: the largest offset. Equal offsets order by token.
   EXPECT_EQ(example_tokens({{1.0, "b"}, {2.0, "c"}, {2.0, "a"}}, 1), (std::vector<std::string>{"a"}));
