@@ -281,6 +281,64 @@ TEST_F(DynamicCli, GeneralizationMeasuresEveryFamilyOnHeldOutFutures) {
   EXPECT_FALSE(std::filesystem::exists(path("bad.json")));
 }
 
+TEST_F(DynamicCli, SpeedConditionedSetBuildsCoversAndExpandsPerBin) {
+  const auto b = run("trajset speed" + inputs() + " --epsilon 2 --edges 4,8 --min-candidates 50" + kGrid +
+                     " --out " + path("speed.json"));
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const json bs = json::parse(b.last_line());
+  const auto set = trajset::read_speed_conditioned_set(path("speed.json"));
+  ASSERT_EQ(bs.at("bins"), set.bins.size());
+  EXPECT_EQ(bs.at("coverage"), 1.0);  // every candidate covered by its own bin
+  // Elements per agent: the mean over the candidates of their own bin's size.
+  double sum = 0.0;
+  for (float v : speeds_) sum += static_cast<double>(set.size_at(v));
+  EXPECT_DOUBLE_EQ(bs.at("elements_per_agent").at("mean").get<double>(), sum / 800.0);
+  // `coverage` measures the file the same way, and per agent it is smaller than one
+  // fixed cover of every speed.
+  const auto c = run("trajset coverage --set " + path("speed.json") + " --trajectories " + path("f.npy") +
+                     " --states " + path("s.npy") + " --epsilon 2 --quiet");
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const json cs = json::parse(c.last_line());
+  EXPECT_EQ(cs.at("kind"), "speed_conditioned");
+  EXPECT_EQ(cs.at("covered")[0], 1.0);
+  EXPECT_DOUBLE_EQ(cs.at("elements_per_agent").at("mean").get<double>(), sum / 800.0);
+  ASSERT_EQ(run("trajset fixed --candidates " + path("f.npy") + " --epsilon 2 --quiet --out " + path("fx.npy")).exit_code,
+            0);
+  EXPECT_LT(cs.at("elements_per_agent").at("mean").get<double>(),
+            static_cast<double>(trajset::read_trajectory_set(path("fx.npy")).size()));
+  // expand gives the bin of the speed asked for.
+  const auto e = run("trajset expand --set " + path("speed.json") + " --speed 9 --out " + path("at9.npy"));
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(json::parse(e.last_line()).at("bin"), set.bin_index(9.0));
+  EXPECT_EQ(trajset::read_trajectory_set(path("at9.npy")).values(), set.materialise(9.0).values());
+  ASSERT_EQ(run("trajset plot --set " + path("speed.json") + " --speed 2 --out " + path("speed.png")).exit_code, 0);
+  EXPECT_TRUE(png_header(path("speed.png")).signature);
+  // Augmented: twice the candidates with --mirror, coverage still of the recorded ones.
+  const auto m = run("trajset speed" + inputs() + " --epsilon 2 --edges 4,8 --mirror" + kGrid + " --out " +
+                     path("speed_m.json"));
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_EQ(json::parse(m.last_line()).at("n_built_from"), 1600);
+  EXPECT_EQ(json::parse(m.last_line()).at("n_candidates"), 800);
+  expect_failure(run("trajset speed" + inputs() + " --epsilon 2 --edges 8,4" + kGrid + " --out " + path("x.json")),
+                 "strictly increasing");
+  expect_failure(run("trajset speed" + inputs() + " --epsilon 2 --family hybrid --min-gain 2" + kGrid + " --out " +
+                     path("x.json")),
+                 "applies to fixed bins only");
+  EXPECT_FALSE(std::filesystem::exists(path("x.json")));
+  // The held-out protocol with the speed families and augmentation.
+  const std::string g_args = " --train " + path("f.npy") + " --states " + path("s.npy") + " --test " + path("f.npy") +
+                             " --test-states " + path("s.npy") + " --epsilons 2 --families fixed,speed_fixed" +
+                             " --speed-edges 4,8 --speed-min-candidates 50 --augment-mirror" + kGrid;
+  const auto g = run("trajset generalization" + g_args);
+  ASSERT_EQ(g.exit_code, 0) << g.err;
+  const json gs = json::parse(g.last_line());
+  EXPECT_EQ(gs.at("n_built_from"), 1600);
+  const json& speed_row = gs.at("rows")[1];
+  EXPECT_EQ(speed_row.at("family"), "speed_fixed");
+  EXPECT_EQ(speed_row.at("train_coverage"), 1.0);
+  EXPECT_GE(speed_row.at("elements_per_agent_max").get<double>(), speed_row.at("elements_per_agent").get<double>());
+}
+
 TEST_F(DynamicCli, CurveWithStatesAddsHybridAndWritesAPlot) {
   const auto c = run("trajset curve" + inputs() + " --epsilons 2,4" + kGrid + " --out " + path("curve.json") +
                      " --png " + path("curve.png"));

@@ -197,6 +197,83 @@ TEST(CoverNet, DynamicSetMatchesWithinEachAgentsOwnSet) {
               -0.5 * (log_p[0].item<double>() + log_p[1].item<double>()), 1e-5);
 }
 
+// Two speed bins: [0, 5) m/s holds lines at x = -1 and x = 1, [5, inf) lines at x = -2,
+// 0 and 2 (y = t + 1 each). K = 3, so agents below 5 m/s get one padding element.
+trajset::SpeedConditionedSet two_bins() {
+  auto bin = [](std::initializer_list<float> xs) {
+    trajset::DynamicSet set;
+    set.hybrid = true;
+    set.model.bicycle.horizon = kT;
+    std::vector<float> v;
+    for (float x : xs) {
+      for (int t = 0; t < kT; ++t) v.push_back(x), v.push_back(static_cast<float>(t + 1));
+    }
+    set.fixed = trajset::TrajectorySet(xs.size(), kT, v);
+    return set;
+  };
+  trajset::SpeedConditionedSet set;
+  set.edges_mps = {5.0};
+  set.bins = {bin({-1.0f, 1.0f}), bin({-2.0f, 0.0f, 2.0f})};
+  return set;
+}
+
+TEST(CoverNet, SpeedConditionedSetGivesThePaddingNoProbabilityAndNeverAsTarget) {
+  const auto dir = covernet::testing::temp_dir("model_speed_set");
+  trajset::write_speed_conditioned_set(dir / "speed.json", two_bins());
+  const ModelTrajectorySet set = ModelTrajectorySet::load(dir / "speed.json", kT, 0);
+  ASSERT_TRUE(set.is_dynamic());
+  ASSERT_EQ(set.size(), 3);
+  ASSERT_TRUE(set.can_pad());
+  auto state = known_state(3);
+  state[0][0] = 1.0f, state[1][0] = 6.0f, state[2][0] = 4.0f;
+  const auto mask = set.padding_mask(state, torch::kCPU);
+  EXPECT_TRUE(torch::equal(mask, torch::tensor({false, false, true, false, false, false, false, false, true})
+                                     .reshape({3, 3})));
+  ModelConfig c = tiny_config("covernet");
+  c.trajectory_set = dir / "speed.json";
+  auto model = make_model_with_set(c, set);
+  const auto bias = torch::tensor({0.5f, -0.25f, 2.0f});
+  set_fc2(*model, bias);
+  const auto out = model->forward(torch::rand({3, 3, 32, 32}), state);
+  ASSERT_EQ(out.modes.sizes().vec(), (std::vector<std::int64_t>{3, 3, kT, 2}));
+  // Agent 0 (bin 0): softmax over its two real elements, exactly 0 for the padding,
+  // which is a copy of its element 0.
+  const auto p_small = torch::softmax(bias.narrow(0, 0, 2), 0);
+  EXPECT_NEAR(out.probabilities[0][0].item<float>(), p_small[0].item<float>(), 1e-6);
+  EXPECT_NEAR(out.probabilities[0][1].item<float>(), p_small[1].item<float>(), 1e-6);
+  EXPECT_EQ(out.probabilities[0][2].item<float>(), 0.0f);
+  EXPECT_TRUE(torch::equal(out.modes[0][2], out.modes[0][0]));
+  EXPECT_EQ(out.modes[0][1][0][0].item<float>(), 1.0f);
+  // Agent 1 (bin 1): all three real.
+  EXPECT_TRUE(torch::allclose(out.probabilities[1], torch::softmax(bias, 0)));
+  EXPECT_EQ(out.modes[1][2][0][0].item<float>(), 2.0f);
+  // Loss targets: agent 0's future on x = -1 is element 0 (not its copy at 2), agent 1's
+  // on x = 2 element 2, agent 2's on x = 1 element 1.
+  auto future = torch::zeros({3, kT, 2});
+  for (int t = 0; t < kT; ++t) {
+    future[0][t][0] = -1.0f, future[1][t][0] = 2.0f, future[2][t][0] = 1.0f;
+    for (int b = 0; b < 3; ++b) future[b][t][1] = static_cast<float>(t + 1);
+  }
+  const auto best = closest_elements(out.modes, future, trajset::Metric::kMean);
+  EXPECT_EQ(best[0].item<std::int64_t>(), 0);
+  EXPECT_EQ(best[1].item<std::int64_t>(), 2);
+  EXPECT_EQ(best[2].item<std::int64_t>(), 1);
+  const auto log_small = torch::log_softmax(bias.narrow(0, 0, 2), 0), log_all = torch::log_softmax(bias, 0);
+  EXPECT_NEAR(model->loss(out, state, future).item<double>(),
+              -(log_small[0].item<double>() + log_all[2].item<double>() + log_small[1].item<double>()) / 3.0, 1e-5);
+  // MultiPath pads its anchors the same way.
+  ModelConfig mp = tiny_config("multipath");
+  mp.trajectory_set = dir / "speed.json";
+  mp.dynamic_anchors = true;
+  auto multipath = make_model_with_set(mp, set);
+  const auto mp_out = multipath->forward(torch::rand({3, 3, 32, 32}), state);
+  EXPECT_EQ(mp_out.probabilities[0][2].item<float>(), 0.0f);
+  EXPECT_GT(mp_out.probabilities[1][2].item<float>(), 0.0f);
+  // num_modes 2: every bin has two, nothing to pad.
+  EXPECT_FALSE(ModelTrajectorySet::load(dir / "speed.json", kT, 2).can_pad());
+  std::filesystem::remove_all(dir);
+}
+
 // The paper's sanity check in miniature: a tiny CoverNet memorises a handful of samples.
 TEST(CoverNet, TinyModelOverfitsAHandfulOfSamples) {
   torch::manual_seed(5);

@@ -36,6 +36,26 @@ TEST(FixedCover, HandComputedOnPointsOnALine) {
   EXPECT_EQ(cover(set, 0.5).chosen, (std::vector<std::size_t>{0, 1, 2, 3, 4}));
 }
 
+TEST(FixedCover, MinGainStopsWhenThePicksCoverTooFewNewCandidates) {
+  // Points 0, 1, 2, 3, 10 at epsilon 1: picks 1 (covers 3 new), 2 (covers 1 new: 3),
+  // 4 (1 new: 10). With min_gain 2 only the first pick is kept; with 3, still it.
+  const TrajectorySet set = testing::points_on_a_line({0, 1, 2, 3, 10});
+  FixedCoverOptions options;
+  options.epsilon_m = 1.0;
+  options.show_progress = false;
+  options.min_gain = 2;
+  EXPECT_EQ(greedy_cover(set, options).chosen, (std::vector<std::size_t>{1}));
+  options.min_gain = 3;
+  EXPECT_EQ(greedy_cover(set, options).chosen, (std::vector<std::size_t>{1}));
+  options.min_gain = 4;  // no candidate covers 4
+  EXPECT_TRUE(greedy_cover(set, options).chosen.empty());
+  options.min_gain = 0;
+  EXPECT_NE(options.validate().find("min_gain"), std::string::npos);
+  options.min_gain = 2;
+  options.randomized = true;
+  EXPECT_NE(options.validate().find("deterministic greedy only"), std::string::npos);
+}
+
 TEST(FixedCover, HandComputedTwoPointTrajectories) {
   // Max point-wise distance decides: a and b agree at t=0 but are 3 m apart at t=1.
   const TrajectorySet set(3, 2, {0, 0, 0, 0,    // a

@@ -12,6 +12,7 @@
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/io/npy.hpp"
+#include "covernet/trajset/augment.hpp"
 #include "covernet/trajset/candidate_sampler.hpp"
 #include "covernet/trajset/control_profiles.hpp"
 #include "covernet/trajset/coverage.hpp"
@@ -22,6 +23,7 @@
 #include "covernet/trajset/hybrid_set.hpp"
 #include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
+#include "covernet/trajset/speed_conditioned_set.hpp"
 #include "covernet/viz/plot.hpp"
 #include "covernet/viz/trajset_picture.hpp"
 
@@ -102,17 +104,18 @@ int run_coverage(const CoverageArgs& a) {
   if (!metric) throw InputError("--metric: '" + a.metric + "' is not one of max, mean, rms");
   const bool state_set = std::filesystem::path(a.set).extension() == ".json";
   if (state_set && a.states.empty()) {
-    throw InputError("--states: " + a.set + " is a dynamic or hybrid set, materialised at each trajectory's " +
-                     "speed: give the trajectories' states [N, 3] (.npy, as --states-out writes them)");
+    throw InputError("--states: " + a.set + " is a dynamic, hybrid or speed-conditioned set, materialised at " +
+                     "each trajectory's speed: give the trajectories' states [N, 3] (.npy, as --states-out " +
+                     "writes them)");
   }
-  DynamicSet dynamic;
+  SpeedConditionedSet dynamic;  // a dynamic or hybrid set file reads as one bin
   TrajectorySet set;
   if (state_set) {
-    dynamic = read_dynamic_set(a.set);
+    dynamic = read_speed_conditioned_set(a.set);
   } else {
     set = read_trajectory_set(a.set);
   }
-  const std::size_t k = state_set ? dynamic.size() : set.size();
+  const std::size_t k = state_set ? dynamic.max_size() : set.size();
   const std::size_t horizon = state_set ? dynamic.horizon() : set.horizon();
   if (k == 0) throw InputError(located(a.set, "holds no trajectories"));
   const TrajectorySet trajectories = read_trajectory_set(a.trajectories);
@@ -138,12 +141,21 @@ int run_coverage(const CoverageArgs& a) {
   std::vector<double> covered;
   DistanceSummary distance;
   if (state_set) {
-    const StateCoverage c = coverage_of_dynamic_set(dynamic, trajectories, speeds, a.epsilons, *metric, !a.quiet);
+    const StateCoverage c =
+        coverage_of_speed_conditioned_set(dynamic, trajectories, speeds, a.epsilons, *metric, !a.quiet);
     covered = c.covered;
     distance = c.distance;
-    summary["kind"] = dynamic.hybrid ? "hybrid" : "dynamic";
-    summary["k_dynamic"] = dynamic.profiles.size();
-    summary["k_fixed"] = dynamic.fixed.size();
+    if (dynamic.bins.size() == 1) {
+      const DynamicSet& only = dynamic.bins.front();
+      summary["kind"] = only.hybrid ? "hybrid" : "dynamic";
+      summary["k_dynamic"] = only.profiles.size();
+      summary["k_fixed"] = only.fixed.size();
+    } else {
+      summary["kind"] = "speed_conditioned";
+      summary["family"] = bin_family_name(dynamic.family);
+      summary["bins"] = dynamic.bins.size();
+      summary["edges_mps"] = dynamic.edges_mps;
+    }
     summary["elements_per_agent"] = {{"mean", c.mean_elements}, {"max", c.max_elements}};
   } else {
     const Nearest nearest = nearest_elements(set, trajectories, *metric, !a.quiet);
@@ -388,6 +400,128 @@ int run_hybrid(const HybridArgs& a) {
   return 0;
 }
 
+// Flags of the speed-conditioned sets: the bins, their overlap and merging.
+struct SpeedFlags {
+  std::vector<double> edges;  // empty: SpeedConditionedOptions' default
+  std::size_t quantile_bins = 0;
+  double overlap = SpeedConditionedOptions{}.overlap_mps;
+  std::size_t min_candidates = SpeedConditionedOptions{}.min_candidates;
+};
+
+void add_speed_flags(CLI::App* c, SpeedFlags& f, const std::string& prefix) {
+  c->add_option("--" + prefix + "edges", f.edges,
+                "Speed bin edges, m/s, comma separated, increasing (default 1,2,...,16,18,20)")
+      ->delimiter(',');
+  c->add_option("--" + prefix + "quantile-bins", f.quantile_bins,
+                "Instead of edges: this many bins of equal candidate counts (0: use the edges)");
+  c->add_option("--" + prefix + "overlap", f.overlap, "Each bin is built from candidates this far beyond it, m/s")
+      ->capture_default_str();
+  c->add_option("--" + prefix + "min-candidates", f.min_candidates,
+                "Bins with fewer candidates merge into a neighbour")
+      ->capture_default_str();
+}
+
+SpeedConditionedOptions speed_options(const SpeedFlags& f) {
+  SpeedConditionedOptions o;
+  if (!f.edges.empty()) o.edges_mps = f.edges;
+  o.quantile_bins = f.quantile_bins;
+  o.overlap_mps = f.overlap;
+  o.min_candidates = f.min_candidates;
+  return o;
+}
+
+// Flags of the candidate augmentation (trajset/augment.hpp).
+void add_augment_flags(CLI::App* c, AugmentOptions& a, const std::string& prefix) {
+  c->add_flag("--" + prefix + "mirror", a.mirror, "Add every candidate mirrored left-right");
+  c->add_option("--" + prefix + "scales", a.scales,
+                "Add every candidate scaled by these factors (path and speed), comma separated")
+      ->delimiter(',');
+  c->add_option("--" + prefix + "rotations", a.rotations_deg,
+                "Add every candidate rotated by these angles, degrees, comma separated")
+      ->delimiter(',');
+}
+
+// The candidates and their speeds, augmented (only the speed enters the sets built here).
+void augment_input(DynamicInput& in, const AugmentOptions& augment, const std::string& flags) {
+  if (augment.empty()) return;
+  if (const std::string p = augment.validate(); !p.empty()) throw InputError(flags + ": " + p);
+  std::vector<float> states(3 * in.candidates.size(), 0.0f);
+  for (std::size_t i = 0; i < in.candidates.size(); ++i) states[3 * i] = in.speeds[i];
+  AugmentedFutures a = augment_futures(in.candidates, states, augment);
+  in.candidates = std::move(a.futures);
+  in.speeds.resize(in.candidates.size());
+  for (std::size_t i = 0; i < in.speeds.size(); ++i) in.speeds[i] = a.states[3 * i];
+}
+
+struct SpeedArgs {
+  std::string candidates, out, family = "fixed", order = "joint";
+  double epsilon = 0.0;
+  DynamicFlags flags;
+  SpeedFlags speed;
+  AugmentOptions augment;
+  std::size_t min_gain = 1;
+  bool allow_larger = false;
+  bool quiet = false;
+};
+
+int run_speed(const SpeedArgs& a) {
+  check_epsilons({a.epsilon}, "--epsilon");
+  check_output_path(a.out, "--out");
+  DynamicInput in = load_dynamic_input(a.candidates, a.flags, a.quiet);
+  const std::size_t n_recorded = in.candidates.size();
+  augment_input(in, a.augment, "--mirror/--scales/--rotations");
+  SpeedConditionedOptions options = speed_options(a.speed);
+  options.min_gain = a.min_gain;
+  const auto family = parse_bin_family(a.family);
+  if (!family) throw InputError("--family " + a.family + ": must be fixed or hybrid");
+  options.family = *family;
+  options.epsilon_m = a.epsilon;
+  options.hybrid.dynamic = in.options;
+  const auto order = parse_hybrid_order(a.order);
+  if (!order) throw InputError("--order " + a.order + ": must be joint or profiles-first");
+  options.hybrid.order = *order;
+  options.hybrid.never_larger = !a.allow_larger;
+  options.show_progress = !a.quiet;
+  if (const std::string p = options.validate(); !p.empty()) {
+    throw InputError("--edges/--quantile-bins/--overlap/--min-candidates/--min-gain: " + p);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const SpeedConditionedSet set = build_speed_conditioned_set(in.candidates, in.speeds, in.profiles, options);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  write_speed_conditioned_set(a.out, set);
+  // Elements per agent and coverage over the candidates as recorded, at their own speeds.
+  const std::vector<std::size_t> recorded = [&] {
+    std::vector<std::size_t> r(n_recorded);
+    for (std::size_t i = 0; i < n_recorded; ++i) r[i] = i;
+    return r;
+  }();
+  const std::span<const float> recorded_speeds(in.speeds.data(), n_recorded);
+  const StateCoverage own = coverage_of_speed_conditioned_set(set, in.candidates.subset(recorded), recorded_speeds,
+                                                              {a.epsilon}, Metric::kMax, false);
+  json sizes = json::array(), dynamic = json::array();
+  for (const DynamicSet& b : set.bins) {
+    sizes.push_back(b.size());
+    dynamic.push_back(b.profiles.size());
+  }
+  std::cerr << "speed-conditioned set: " << set.bins.size() << " bins, " << own.mean_elements
+            << " elements per agent on average (at most " << own.max_elements << ")\n";
+  print_summary({{"family", a.family},
+                 {"bins", set.bins.size()},
+                 {"edges_mps", set.edges_mps},
+                 {"bin_sizes", sizes},
+                 {"bin_dynamic", dynamic},
+                 {"elements_per_agent", {{"mean", own.mean_elements}, {"max", own.max_elements}}},
+                 {"coverage", own.covered.front()},
+                 {"n_candidates", n_recorded},
+                 {"n_built_from", in.candidates.size()},
+                 {"epsilon", a.epsilon},
+                 {"min_gain", a.min_gain},
+                 {"overlap_mps", set.overlap_mps},
+                 {"seconds", seconds},
+                 {"out", a.out}});
+  return 0;
+}
+
 struct ExpandArgs {
   std::string set, out;
   double speed = 0.0, accel = 0.0, yaw_rate = 0.0;
@@ -401,7 +535,9 @@ int run_expand(const ExpandArgs& a) {
   if (!std::isfinite(a.yaw_rate)) throw InputError("--yaw-rate: must be finite");
   check_output_path(a.out, "--out");
   const auto start = std::chrono::steady_clock::now();
-  const DynamicSet set = read_dynamic_set(a.set);
+  const SpeedConditionedSet file_set = read_speed_conditioned_set(a.set);
+  const std::size_t bin = file_set.bin_index(a.speed);
+  const DynamicSet& set = file_set.bins[bin];  // the whole set unless it is speed-conditioned
   const TrajectorySet expanded = set.materialise(a.speed);
   write_trajectory_set_npy(a.out, expanded);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -409,7 +545,8 @@ int run_expand(const ExpandArgs& a) {
                  {"k_dynamic", set.profiles.size()},
                  {"k_fixed", set.fixed.size()},
                  {"horizon", expanded.horizon()},
-                 {"kind", set.hybrid ? "hybrid" : "dynamic"},
+                 {"kind", file_set.bins.size() > 1 ? "speed_conditioned" : (set.hybrid ? "hybrid" : "dynamic")},
+                 {"bin", bin},
                  {"speed", a.speed},
                  // The profiles are the controls over the horizon: of the present state
                  // only the speed enters the bicycle model (accel and yaw rate are echoed).
@@ -455,6 +592,9 @@ struct GeneralizationArgs {
   std::vector<double> at{1.0, 2.0, 4.0};
   std::vector<std::string> families{"fixed", "dynamic", "hybrid", "hybrid_profiles_first"};
   DynamicFlags flags;  // --states: the train futures' states
+  SpeedFlags speed;    // of the speed_* families
+  AugmentOptions augment;
+  std::size_t min_gain = 1;
   bool quiet = false;
 };
 
@@ -485,7 +625,7 @@ void write_generalization_png(const std::string& path, const GeneralizationRepor
     s.label = family;
     std::vector<std::pair<double, double>> points;  // drawn in order of elements
     for (const GeneralizationRow& row : r.rows) {
-      if (row.family == family) points.emplace_back(static_cast<double>(row.elements), row.coverage[at_index]);
+      if (row.family == family) points.emplace_back(row.mean_elements, row.coverage[at_index]);
     }
     std::sort(points.begin(), points.end());
     for (const auto& [x, y] : points) {
@@ -524,8 +664,15 @@ int run_generalization(const GeneralizationArgs& a) {
   options.at_m = a.at;
   options.families = a.families;
   options.model = train.options.model;
+  options.speed = speed_options(a.speed);
+  options.augment = a.augment;
+  options.min_gain = a.min_gain;
+  options.speed.hybrid.dynamic.min_new_candidates = train.options.min_new_candidates;
+  options.speed.hybrid.dynamic.max_profiles = train.options.max_profiles;
   options.show_progress = !a.quiet;
-  if (const std::string p = options.validate(); !p.empty()) throw InputError("--families/--epsilons/--at: " + p);
+  if (const std::string p = options.validate(); !p.empty()) {
+    throw InputError("--families/--epsilons/--at/--speed-*/--augment-*/--min-gain: " + p);
+  }
   const GeneralizationReport r =
       held_out_coverage(train.candidates, train.speeds, test.candidates, test.speeds, train.profiles, options);
   json rows = json::array();
@@ -534,8 +681,10 @@ int run_generalization(const GeneralizationArgs& a) {
     for (std::size_t i = 0; i < r.at_m.size(); ++i) coverage[format_distance(r.at_m[i])] = row.coverage[i];
     rows.push_back({{"family", row.family},
                     {"build_epsilon_m", row.build_epsilon_m},
-                    {"elements_per_agent", row.elements},
+                    {"elements_per_agent", row.mean_elements},
+                    {"elements_per_agent_max", row.elements},
                     {"elements_dynamic", row.elements_dynamic},
+                    {"bins", row.bins},
                     {"held_out_coverage", coverage},
                     {"train_coverage", row.train_coverage},
                     {"build_seconds", row.build_seconds}});
@@ -544,6 +693,10 @@ int run_generalization(const GeneralizationArgs& a) {
                   {"train", a.train},
                   {"test", a.test},
                   {"n_train", r.n_train},
+                  {"n_built_from", r.n_built_from},
+                  {"augment", {{"mirror", a.augment.mirror}, {"scales", a.augment.scales},
+                               {"rotations_deg", a.augment.rotations_deg}}},
+                  {"min_gain", a.min_gain},
                   {"n_test", r.n_test},
                   {"n_profiles_grid", r.n_profiles_grid},
                   {"at_m", r.at_m},
@@ -651,7 +804,8 @@ int run_plot(const PlotArgs& a) {
     if (!(a.speed >= 0.0) || !std::isfinite(a.speed)) {
       throw InputError("--speed: a dynamic or hybrid set needs the agent's speed (>= 0 m/s) to be drawn");
     }
-    const DynamicSet set = read_dynamic_set(a.set);
+    const SpeedConditionedSet file_set = read_speed_conditioned_set(a.set);
+    const DynamicSet& set = file_set.bins[file_set.bin_index(a.speed)];  // the speed's bin
     const TrajectorySet all = set.materialise(a.speed);
     std::vector<std::size_t> dyn(set.profiles.size()), fix(set.fixed.size());
     for (std::size_t i = 0; i < dyn.size(); ++i) dyn[i] = i;
@@ -773,14 +927,38 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_option("--at", args->at, "Coverage measured within these distances, m, comma separated")
         ->delimiter(',')
         ->capture_default_str();
-    c->add_option("--families", args->families, "fixed, dynamic, hybrid, hybrid_profiles_first (comma separated)")
+    c->add_option("--families", args->families,
+                  "fixed, dynamic, hybrid, hybrid_profiles_first, speed_fixed, speed_hybrid (comma separated)")
         ->delimiter(',')
+        ->capture_default_str();
+    add_speed_flags(c, args->speed, "speed-");
+    add_augment_flags(c, args->augment, "augment-");
+    c->add_option("--min-gain", args->min_gain,
+                  "fixed, speed_fixed: stop each greedy when a pick covers fewer new train futures")
         ->capture_default_str();
     c->add_option("--out", args->out, "Report JSON");
     c->add_option("--png", args->png, "Figures: PATH_at<d>m.png for each distance of --at");
     add_dynamic_flags(c, args->flags, /*states_required=*/true);
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_generalization(*args); }; });
+  }
+  {
+    auto args = std::make_shared<SpeedArgs>();
+    CLI::App* c = trajset->add_subcommand(
+        "speed", "Speed-conditioned set: a fixed cover or a hybrid per speed bin (beyond the paper)");
+    c->add_option("--candidates", args->candidates, "Candidate trajectories [N, T, 2] (.npy | .pkl)")->required();
+    c->add_option("--epsilon", args->epsilon, "Tolerance of the max point-wise L2 distance, m")->required();
+    c->add_option("--family", args->family, "What each bin holds: fixed | hybrid")->capture_default_str();
+    c->add_option("--order", args->order, "Hybrid bins: joint | profiles-first")->capture_default_str();
+    c->add_flag("--allow-larger", args->allow_larger, "Hybrid bins: keep the joint greedy even when larger");
+    c->add_option("--out", args->out, "Set JSON (covernet.speed_conditioned_set)")->required();
+    add_speed_flags(c, args->speed, "");
+    add_augment_flags(c, args->augment, "");
+    c->add_option("--min-gain", args->min_gain, "Fixed bins: stop when a pick covers fewer new candidates")
+        ->capture_default_str();
+    add_dynamic_flags(c, args->flags, /*states_required=*/true);
+    c->add_flag("--quiet", args->quiet, "No progress on stderr");
+    c->callback([&action, args] { action = [args] { return run_speed(*args); }; });
   }
   {
     auto args = std::make_shared<DynamicArgs>();

@@ -93,10 +93,19 @@ ModelTrajectorySet ModelTrajectorySet::fixed(trajset::TrajectorySet set) {
 }
 
 ModelTrajectorySet ModelTrajectorySet::dynamic(trajset::DynamicSet set, std::size_t max_size) {
+  return speed_conditioned(trajset::SpeedConditionedSet::from_dynamic_set(std::move(set)), max_size);
+}
+
+ModelTrajectorySet ModelTrajectorySet::speed_conditioned(trajset::SpeedConditionedSet set, std::size_t max_size) {
+  if (const std::string problem = set.validate(); !problem.empty()) throw InputError("trajectory set: " + problem);
   ModelTrajectorySet out;
-  out.size_ = static_cast<std::int64_t>(max_size > 0 ? std::min(max_size, set.size()) : set.size());
+  const std::size_t largest = set.max_size();
+  out.size_ = static_cast<std::int64_t>(max_size > 0 ? std::min(max_size, largest) : largest);
   out.horizon_ = static_cast<std::int64_t>(set.horizon());
-  out.dynamic_ = std::make_shared<const trajset::DynamicSet>(std::move(set));
+  for (const trajset::DynamicSet& bin : set.bins) {
+    if (bin.size() < static_cast<std::size_t>(out.size_)) out.can_pad_ = true;
+  }
+  out.state_set_ = std::make_shared<const trajset::SpeedConditionedSet>(std::move(set));
   return out;
 }
 
@@ -106,9 +115,9 @@ ModelTrajectorySet ModelTrajectorySet::load(const std::filesystem::path& path, s
   ModelTrajectorySet out;
   std::size_t k = 0, t = 0;
   if (has_extension(path, ".json")) {
-    trajset::DynamicSet set = trajset::read_dynamic_set(path);
-    k = set.size(), t = set.horizon();
-    if (k > 0 && t == horizon && max_size <= k) out = dynamic(std::move(set), max_size);
+    trajset::SpeedConditionedSet set = trajset::read_speed_conditioned_set(path);
+    k = set.max_size(), t = set.horizon();
+    if (k > 0 && t == horizon && max_size <= k) out = speed_conditioned(std::move(set), max_size);
   } else {
     trajset::TrajectorySet set = trajset::read_trajectory_set(path);
     k = set.size(), t = set.horizon();
@@ -139,13 +148,19 @@ ModelTrajectorySet ModelTrajectorySet::prefix(std::int64_t n) const {
   ModelTrajectorySet out;
   out.size_ = n;
   out.horizon_ = horizon_;
-  out.dynamic_ = dynamic_;
-  if (!dynamic_) out.fixed_ = fixed_.narrow(0, 0, n).clone();
+  out.state_set_ = state_set_;
+  if (state_set_) {
+    for (const trajset::DynamicSet& bin : state_set_->bins) {
+      if (bin.size() < static_cast<std::size_t>(n)) out.can_pad_ = true;
+    }
+  } else {
+    out.fixed_ = fixed_.narrow(0, 0, n).clone();
+  }
   return out;
 }
 
 torch::Tensor ModelTrajectorySet::materialise(float speed_mps) const {
-  if (!dynamic_) throw std::logic_error("ModelTrajectorySet::materialise on a fixed set");
+  if (!state_set_) throw std::logic_error("ModelTrajectorySet::materialise on a fixed set");
   if (!std::isfinite(speed_mps) || speed_mps < 0.0f) {
     throw InputError("dynamic trajectory set: speed " + std::to_string(speed_mps) + " m/s is not finite and >= 0");
   }
@@ -154,8 +169,8 @@ torch::Tensor ModelTrajectorySet::materialise(float speed_mps) const {
     std::lock_guard lock(cache_->mutex);
     if (const auto it = cache_->by_speed_bits.find(bits); it != cache_->by_speed_bits.end()) return it->second;
   }
-  const trajset::TrajectorySet all = dynamic_->materialise(speed_mps);
-  torch::Tensor t = to_tensor(all).narrow(0, 0, size_).contiguous();
+  std::vector<float> padded = state_set_->materialise_padded({&speed_mps, 1}, static_cast<std::size_t>(size_));
+  torch::Tensor t = torch::from_blob(padded.data(), {size_, horizon_, 2}, torch::kFloat32).clone();
   if (!torch::isfinite(t).all().item<bool>()) {
     throw InputError("dynamic trajectory set: non-finite trajectory at speed " + std::to_string(speed_mps) + " m/s");
   }
@@ -167,7 +182,7 @@ torch::Tensor ModelTrajectorySet::materialise(float speed_mps) const {
 
 torch::Tensor ModelTrajectorySet::for_batch(const torch::Tensor& state, const torch::Device& device) const {
   const std::int64_t batch = state.size(0);
-  if (!dynamic_) return fixed_.to(device).unsqueeze(0).expand({batch, size_, horizon_, 2});
+  if (!state_set_) return fixed_.to(device).unsqueeze(0).expand({batch, size_, horizon_, 2});
   const torch::Tensor speeds_t = state.detach().to(torch::kCPU, torch::kFloat32).select(1, 0).contiguous();
   // Cached by bit pattern, -0.0 taken as +0.0 (they are the same speed and must share a row).
   std::vector<float> speeds(speeds_t.data_ptr<float>(), speeds_t.data_ptr<float>() + batch);
@@ -189,12 +204,13 @@ torch::Tensor ModelTrajectorySet::for_batch(const torch::Tensor& state, const to
   }
   if (!missing.empty()) {
     // All missing speeds at once: trajset integrates each profile once per knot they need.
-    const std::vector<float> all = dynamic_->materialise_many(missing);
-    const std::size_t per_set = dynamic_->size() * 2 * static_cast<std::size_t>(horizon_);
+    const std::vector<float> all = state_set_->materialise_padded(missing, static_cast<std::size_t>(size_));
+    const std::size_t per_set = static_cast<std::size_t>(size_) * 2 * static_cast<std::size_t>(horizon_);
     std::vector<std::pair<std::uint32_t, torch::Tensor>> made;
     for (std::size_t m = 0; m < missing.size(); ++m) {
       const float v = missing[m];
-      // The first size_ elements of the set (profiles first, then the fixed part).
+      // The first size_ elements of the agent's bin (profiles first, then the fixed
+      // part), padded.
       torch::Tensor t = torch::from_blob(const_cast<float*>(all.data() + m * per_set), {size_, horizon_, 2},
                                          torch::kFloat32)
                             .clone();
@@ -215,6 +231,20 @@ torch::Tensor ModelTrajectorySet::for_batch(const torch::Tensor& state, const to
     }
   }
   return torch::stack(rows).to(device);
+}
+
+torch::Tensor ModelTrajectorySet::padding_mask(const torch::Tensor& state, const torch::Device& device) const {
+  if (!can_pad_) return {};
+  const torch::Tensor speeds = state.detach().to(torch::kCPU, torch::kFloat32).select(1, 0).contiguous();
+  const std::int64_t batch = speeds.size(0);
+  torch::Tensor mask = torch::zeros({batch, size_}, torch::kBool);
+  auto m = mask.accessor<bool, 2>();
+  const float* v = speeds.data_ptr<float>();
+  for (std::int64_t b = 0; b < batch; ++b) {
+    const auto real = static_cast<std::int64_t>(state_set_->size_at(v[b]));
+    for (std::int64_t k = real; k < size_; ++k) m[b][k] = true;
+  }
+  return mask.to(device);
 }
 
 }  // namespace covernet::model

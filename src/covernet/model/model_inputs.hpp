@@ -24,11 +24,16 @@
 
 #include "covernet/data/agent_sample.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
+#include "covernet/trajset/speed_conditioned_set.hpp"
 #include "covernet/trajset/trajectory_set.hpp"
 
 namespace covernet::model {
 
 inline constexpr std::int64_t kStateDim = 6;
+
+// The logit a model gives an agent's padding (ModelTrajectorySet below): softmax turns it
+// into exactly 0 next to any real logit, and it stays finite in outputs and files.
+inline constexpr float kPaddingLogit = -1e9f;
 
 // [B, 6] float32 on the CPU, row b from kinematics[b] (layout above). Throws InputError
 // ("state row b: ...") for a row the NaN policy forbids.
@@ -38,9 +43,17 @@ torch::Tensor state_tensor(std::span<const data::ModelKinematics> kinematics);
 // InputError message.
 void check_state(const torch::Tensor& state, const std::string& where);
 
-// A trajectory set as a model uses it: fixed ([K, T, 2] once) or dynamic/hybrid
-// (materialised per agent at its speed, trajset/dynamic_set.hpp). File by extension:
-// .npy / .pkl fixed (trajset/set_io.hpp), .json dynamic or hybrid (trajset/set_file.hpp).
+// A trajectory set as a model uses it: fixed ([K, T, 2] once) or state-dependent —
+// dynamic, hybrid or speed-conditioned — materialised per agent at its speed
+// (trajset/dynamic_set.hpp, trajset/speed_conditioned_set.hpp). File by extension: .npy /
+// .pkl fixed (trajset/set_io.hpp), .json dynamic, hybrid or speed-conditioned
+// (trajset/set_file.hpp).
+//
+// K is the same for every agent; an agent whose speed bin holds fewer elements gets its
+// bin's elements, then copies of its element 0 ("padding"). padding_mask says where they
+// are, and the models give them no probability (a logit of kPaddingLogit). A copy can
+// never be an agent's closest element either: it equals element 0, and the matching
+// keeps the lowest index on ties (matching.hpp).
 class ModelTrajectorySet {
  public:
   // `max_size` > 0 keeps the first max_size elements (a greedy cover's first picks;
@@ -49,11 +62,14 @@ class ModelTrajectorySet {
   static ModelTrajectorySet load(const std::filesystem::path& path, std::size_t horizon, std::size_t max_size);
   static ModelTrajectorySet fixed(trajset::TrajectorySet set);
   static ModelTrajectorySet dynamic(trajset::DynamicSet set, std::size_t max_size);
+  // K = min(max_size, the largest bin) (max_size 0: the largest bin); each bin keeps its
+  // first K elements.
+  static ModelTrajectorySet speed_conditioned(trajset::SpeedConditionedSet set, std::size_t max_size);
 
   // The first n elements (n <= size()); shares the dynamic set.
   ModelTrajectorySet prefix(std::int64_t n) const;
 
-  bool is_dynamic() const { return dynamic_ != nullptr; }
+  bool is_dynamic() const { return state_set_ != nullptr; }  // state-dependent
   std::int64_t size() const { return size_; }        // K
   std::int64_t horizon() const { return horizon_; }  // T
   // Fixed sets: [K, T, 2] float32 CPU. Dynamic sets: undefined tensor.
@@ -65,13 +81,19 @@ class ModelTrajectorySet {
   // float32 value (forward and loss of a batch ask for the same ones).
   torch::Tensor for_batch(const torch::Tensor& state, const torch::Device& device) const;
 
-  // The dynamic set materialised at one speed, [K, T, 2] CPU.
+  // The dynamic set materialised at one speed, [K, T, 2] CPU (padded as above).
   torch::Tensor materialise(float speed_mps) const;
+
+  // True when some agent can get padding: a speed bin holds fewer than K elements.
+  bool can_pad() const { return can_pad_; }
+  // [B, K] bool on `device`, true at each agent's padding; undefined when !can_pad().
+  torch::Tensor padding_mask(const torch::Tensor& state, const torch::Device& device) const;
 
  private:
   torch::Tensor fixed_;
-  std::shared_ptr<const trajset::DynamicSet> dynamic_;
+  std::shared_ptr<const trajset::SpeedConditionedSet> state_set_;  // a dynamic set is one bin
   std::int64_t size_ = 0, horizon_ = 0;
+  bool can_pad_ = false;
   struct Cache {
     std::mutex mutex;
     std::unordered_map<std::uint32_t, torch::Tensor> by_speed_bits;

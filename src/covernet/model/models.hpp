@@ -23,6 +23,9 @@
 //   best anchor only. The paper's Gaussian negative log-likelihood with unit variance is
 //   L2; we use smooth L1 (beta 1) as MTP does, so alpha means the same in both.
 //
+// Speed-conditioned sets pad agents whose bin is smaller than K; both set models give
+// the padding the logit kPaddingLogit, so its probability is 0 (model_inputs.hpp).
+//
 // Fixed sets and anchors are registered as the buffer "trajectory_set" [K, T, 2]: they
 // move with the module to a device and are saved in (and checked against) checkpoints.
 
@@ -63,6 +66,8 @@ class SetModelImpl : public TrunkModelImpl {
   const ModelTrajectorySet& trajectory_set() const { return set_; }
   // [B, K, T, 2] on `device` for the batch's state.
   torch::Tensor elements(const torch::Tensor& state, const torch::Device& device);
+  // `logits` [B, K] with every agent's padding (model_inputs.hpp) set to kPaddingLogit.
+  torch::Tensor without_padding(const torch::Tensor& logits, const torch::Tensor& state) const;
 
  protected:
   ModelTrajectorySet set_;

@@ -60,6 +60,11 @@ SetModelImpl::SetModelImpl(const ModelConfig& config, ModelTrajectorySet set, st
   if (!set_.is_dynamic()) fixed_buffer_ = register_buffer("trajectory_set", set_.fixed_tensor().clone());
 }
 
+torch::Tensor SetModelImpl::without_padding(const torch::Tensor& logits, const torch::Tensor& state) const {
+  const torch::Tensor mask = set_.padding_mask(state, logits.device());
+  return mask.defined() ? logits.masked_fill(mask, kPaddingLogit) : logits;
+}
+
 torch::Tensor SetModelImpl::elements(const torch::Tensor& state, const torch::Device& device) {
   if (set_.is_dynamic()) return set_.for_batch(state, device);
   return fixed_buffer_.to(device).unsqueeze(0).expand({state.size(0), set_.size(), set_.horizon(), 2});
@@ -69,7 +74,7 @@ CoverNetImpl::CoverNetImpl(const ModelConfig& config, ModelTrajectorySet set)
     : SetModelImpl(config, std::move(set), /*fc2_outputs_per_element=*/1) {}
 
 ModelOutput CoverNetImpl::forward(const torch::Tensor& images, const torch::Tensor& state) {
-  const torch::Tensor logits = head(images, state);  // no ReLU: logits may be negative
+  const torch::Tensor logits = without_padding(head(images, state), state);  // no ReLU: logits may be negative
   ModelOutput out;
   out.raw = logits;
   out.probabilities = torch::softmax(logits, 1);
@@ -114,7 +119,7 @@ ModelOutput MultiPathImpl::forward(const torch::Tensor& images, const torch::Ten
   ModelOutput out;
   const torch::Tensor residuals = y.narrow(1, 0, k * t * 2).reshape({y.size(0), k, t, 2});
   out.modes = elements(state, y.device()) + residuals;
-  out.raw = y.narrow(1, k * t * 2, k);
+  out.raw = without_padding(y.narrow(1, k * t * 2, k), state);
   out.probabilities = torch::softmax(out.raw, 1);
   return out;
 }

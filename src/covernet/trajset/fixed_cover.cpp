@@ -21,6 +21,10 @@ std::string FixedCoverOptions::validate() const {
     return invalid_field("epsilon_m", epsilon_m, "must be > 0 and finite");
   }
   if (repeats < 1) return invalid_field("repeats", repeats, "must be >= 1");
+  if (min_gain < 1) return invalid_field("min_gain", min_gain, "must be >= 1");
+  if (randomized && min_gain > 1) {
+    return invalid_field("min_gain", min_gain, "applies to the deterministic greedy only (randomized is set)");
+  }
   return {};
 }
 
@@ -86,7 +90,7 @@ void discount(const NeighborIndex& index, const std::vector<std::uint32_t>& newl
 
 std::vector<std::size_t> deterministic_greedy(const NeighborIndex& index,
                                               std::vector<Count> counts, bool uncovered_only,
-                                              bool show_progress) {
+                                              std::size_t min_gain, bool show_progress) {
   const std::size_t n = index.size();
   // Max-heap on (count, -original index); entries go stale as counts fall and are
   // refreshed lazily. Since counts only decrease, a popped entry whose count is still
@@ -116,6 +120,9 @@ std::vector<std::size_t> deterministic_greedy(const NeighborIndex& index,
       heap.push(top);
       continue;
     }
+    // Gains only fall (a candidate's uncovered neighbours only go), so once the best pick
+    // covers fewer than min_gain new candidates every later one would too.
+    if (static_cast<std::size_t>(top.count) < min_gain) break;
     chosen.push_back(top.original);
     const std::vector<std::uint32_t> newly = cover_neighbours_of(index, top.position, covered);
     n_covered += newly.size();
@@ -222,7 +229,7 @@ FixedCoverResult greedy_cover(const TrajectorySet& candidates, const FixedCoverO
   for (Count c : counts) result.neighbor_pairs += static_cast<std::uint64_t>(c);
 
   if (!options.randomized) {
-    result.chosen = deterministic_greedy(index, std::move(counts), options.uncovered_only,
+    result.chosen = deterministic_greedy(index, std::move(counts), options.uncovered_only, options.min_gain,
                                          options.show_progress);
   } else {
     std::mt19937_64 engine(options.seed);

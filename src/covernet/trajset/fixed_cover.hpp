@@ -34,6 +34,11 @@ struct FixedCoverOptions {
   std::uint64_t seed = 0;   // randomized only
   int repeats = 1;          // randomized only: bags drawn, smallest kept; >= 1
   bool show_progress = true;  // a progress line on stderr for long covers
+  // Deterministic greedy only: stop when the best pick would cover fewer than this many
+  // uncovered candidates (1: cover everything, the paper's rule). A partial cover: its
+  // last picks, each covering a stray future or two, are the ones least likely to cover
+  // futures the candidates never held, so a set meant to generalize can drop them.
+  std::size_t min_gain = 1;
 
   // Empty when valid; otherwise a message naming the field, its value and the rule.
   std::string validate() const;

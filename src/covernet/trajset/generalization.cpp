@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <limits>
 
 #include "covernet/core/error.hpp"
 #include "covernet/trajset/coverage.hpp"
@@ -11,12 +12,15 @@
 #include "covernet/trajset/distance.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
 #include "covernet/trajset/hybrid_set.hpp"
+#include "covernet/trajset/speed_conditioned_set.hpp"
 
 namespace covernet::trajset {
 
 namespace {
 
-const std::vector<std::string> kFamilies = {"fixed", "dynamic", "hybrid", "hybrid_profiles_first"};
+const std::vector<std::string> kFamilies = {"fixed",       "dynamic",    "hybrid", "hybrid_profiles_first",
+                                            "speed_fixed", "speed_hybrid"};
+constexpr const char* kFamilyList = "fixed, dynamic, hybrid, hybrid_profiles_first, speed_fixed, speed_hybrid";
 
 std::string check_distances(const std::vector<double>& values, const char* field) {
   if (values.empty()) return std::string(field) + " = []: must hold at least one distance";
@@ -26,10 +30,17 @@ std::string check_distances(const std::vector<double>& values, const char* field
   return "";
 }
 
-// One family at one epsilon: the set, its size and its distances to the test futures.
-GeneralizationRow build_and_measure(const std::string& family, double eps, const TrajectorySet& train,
-                                    std::span<const float> train_speeds, const TrajectorySet& test,
-                                    std::span<const float> test_speeds, const std::vector<ControlProfile>& profiles,
+// Futures with their speeds.
+struct Futures {
+  const TrajectorySet& futures;
+  std::span<const float> speeds;
+};
+
+// One family at one epsilon, built from `build` (the train futures, perhaps augmented):
+// the set, its size and its distances to the test futures and to the train futures as
+// recorded.
+GeneralizationRow build_and_measure(const std::string& family, double eps, Futures build, Futures recorded,
+                                    Futures held_out, const std::vector<ControlProfile>& profiles,
                                     const GeneralizationOptions& options) {
   GeneralizationRow row;
   row.family = family;
@@ -39,33 +50,60 @@ GeneralizationRow build_and_measure(const std::string& family, double eps, const
   if (family == "fixed") {
     FixedCoverOptions fo;
     fo.epsilon_m = eps;
+    fo.min_gain = options.min_gain;
     fo.show_progress = false;
-    const TrajectorySet set = train.subset(greedy_cover(train, fo).chosen);
+    const TrajectorySet set = build.futures.subset(greedy_cover(build.futures, fo).chosen);
     row.build_seconds = detail::seconds_since(start);
     row.elements = set.size();
-    test_nearest = nearest_elements(set, test, Metric::kMax, false).distance_m;
-    train_nearest = nearest_elements(set, train, Metric::kMax, false).distance_m;
+    row.mean_elements = static_cast<double>(row.elements);
+    if (!set.empty()) {  // min_gain may leave nothing
+      test_nearest = nearest_elements(set, held_out.futures, Metric::kMax, false).distance_m;
+      train_nearest = nearest_elements(set, recorded.futures, Metric::kMax, false).distance_m;
+    }
+  } else if (family == "speed_fixed" || family == "speed_hybrid") {
+    SpeedConditionedOptions so = options.speed;
+    so.family = family == "speed_fixed" ? BinFamily::kFixed : BinFamily::kHybrid;
+    so.epsilon_m = eps;
+    so.min_gain = family == "speed_fixed" ? options.min_gain : 1;
+    so.hybrid.dynamic.model = options.model;
+    so.show_progress = false;
+    const SpeedConditionedSet set = build_speed_conditioned_set(build.futures, build.speeds, profiles, so);
+    row.build_seconds = detail::seconds_since(start);
+    const StateCoverage test_cov = coverage_of_speed_conditioned_set(set, held_out.futures, held_out.speeds,
+                                                                     options.at_m, Metric::kMax, false);
+    test_nearest = test_cov.nearest.distance_m;
+    row.mean_elements = test_cov.mean_elements;
+    row.elements = test_cov.max_elements;
+    row.bins = set.bins.size();
+    for (const DynamicSet& b : set.bins) row.elements_dynamic = std::max(row.elements_dynamic, b.profiles.size());
+    train_nearest = coverage_of_speed_conditioned_set(set, recorded.futures, recorded.speeds, {eps}, Metric::kMax,
+                                                      false)
+                        .nearest.distance_m;
   } else {
     DynamicCoverOptions dyn;
     dyn.epsilon_m = eps;
     dyn.model = options.model;
-    dyn.model.bicycle.horizon = train.horizon();
+    dyn.model.bicycle.horizon = build.futures.horizon();
     dyn.show_progress = false;
     DynamicSet set;
     if (family == "dynamic") {
-      set = make_dynamic_set(profiles, prune_profiles(train, train_speeds, profiles, dyn), dyn);
+      set = make_dynamic_set(profiles, prune_profiles(build.futures, build.speeds, profiles, dyn), dyn);
     } else {
       HybridSetOptions ho;
       ho.dynamic = dyn;
       ho.order = family == "hybrid" ? HybridOrder::kJoint : HybridOrder::kProfilesFirst;
-      set = build_hybrid_set(train, train_speeds, profiles, ho).set;
+      set = build_hybrid_set(build.futures, build.speeds, profiles, ho).set;
     }
     row.build_seconds = detail::seconds_since(start);
     row.elements = set.size();
+    row.mean_elements = static_cast<double>(row.elements);
     row.elements_dynamic = set.profiles.size();
-    test_nearest = nearest_in_dynamic_set(set, test, test_speeds);
-    train_nearest = nearest_in_dynamic_set(set, train, train_speeds);
+    test_nearest = nearest_in_dynamic_set(set, held_out.futures, held_out.speeds);
+    train_nearest = nearest_in_dynamic_set(set, recorded.futures, recorded.speeds);
   }
+  // An empty set covers nothing (the distances stay empty: coverage 0).
+  test_nearest.resize(held_out.futures.size(), std::numeric_limits<double>::infinity());
+  train_nearest.resize(recorded.futures.size(), std::numeric_limits<double>::infinity());
   row.coverage = coverage_at(test_nearest, options.at_m);
   row.train_coverage = coverage_at(train_nearest, {eps}).front();
   return row;
@@ -76,12 +114,15 @@ GeneralizationRow build_and_measure(const std::string& family, double eps, const
 std::string GeneralizationOptions::validate() const {
   if (std::string p = check_distances(build_epsilons_m, "build_epsilons_m"); !p.empty()) return p;
   if (std::string p = check_distances(at_m, "at_m"); !p.empty()) return p;
-  if (families.empty()) return "families = []: must name at least one of fixed, dynamic, hybrid, hybrid_profiles_first";
+  if (families.empty()) return std::string("families = []: must name at least one of ") + kFamilyList;
   for (const std::string& f : families) {
     if (std::find(kFamilies.begin(), kFamilies.end(), f) == kFamilies.end()) {
-      return "families: '" + f + "' is not one of fixed, dynamic, hybrid, hybrid_profiles_first";
+      return "families: '" + f + "' is not one of " + kFamilyList;
     }
   }
+  if (std::string p = speed.validate(); !p.empty()) return "speed." + p;
+  if (min_gain == 0) return detail::invalid_field("min_gain", min_gain, "must be >= 1");
+  if (std::string p = augment.validate(); !p.empty()) return "augment." + p;
   return model.validate();
 }
 
@@ -102,8 +143,21 @@ GeneralizationReport held_out_coverage(const TrajectorySet& train, std::span<con
   }
   train.check_finite("train futures");
   test.check_finite("test futures");
+  // The futures the sets are built from: the train futures, augmented. Only the speed
+  // enters any family, so the states augment_futures carries are (speed, 0, 0).
+  TrajectorySet build_from = train;
+  std::vector<float> build_speeds(train_speeds_mps.begin(), train_speeds_mps.end());
+  if (!options.augment.empty()) {
+    std::vector<float> states(3 * train.size(), 0.0f);
+    for (std::size_t i = 0; i < train.size(); ++i) states[3 * i] = train_speeds_mps[i];
+    AugmentedFutures a = augment_futures(train, states, options.augment);
+    build_from = std::move(a.futures);
+    build_speeds.resize(build_from.size());
+    for (std::size_t i = 0; i < build_from.size(); ++i) build_speeds[i] = a.states[3 * i];
+  }
   GeneralizationReport report;
   report.n_train = train.size();
+  report.n_built_from = build_from.size();
   report.n_test = test.size();
   report.n_profiles_grid = profiles.size();
   report.at_m = options.at_m;
@@ -112,10 +166,12 @@ GeneralizationReport held_out_coverage(const TrajectorySet& train, std::span<con
   for (const std::string& family : options.families) {
     for (double eps : epsilons) {
       report.rows.push_back(
-          build_and_measure(family, eps, train, train_speeds_mps, test, test_speeds_mps, profiles, options));
+          build_and_measure(family, eps, {build_from, build_speeds}, {train, train_speeds_mps},
+                            {test, test_speeds_mps}, profiles, options));
       if (options.show_progress) {
         const GeneralizationRow& r = report.rows.back();
-        std::cerr << "generalization: " << family << " at " << eps << " m: " << r.elements << " elements, held-out";
+        std::cerr << "generalization: " << family << " at " << eps << " m: " << r.mean_elements
+                  << " elements per agent (at most " << r.elements << "), held-out";
         for (std::size_t i = 0; i < options.at_m.size(); ++i) {
           std::cerr << " " << options.at_m[i] << " m " << r.coverage[i];
         }

@@ -9,15 +9,19 @@
 // Families: "fixed" (the greedy cover of the train futures), "dynamic" (pruned control
 // profiles, each test future measured from its own speed), "hybrid" (the joint greedy,
 // hybrid_set.hpp's default: the smallest of joint, profiles-first and fixed) and
-// "hybrid_profiles_first" (the paper's order).
+// "hybrid_profiles_first" (the paper's order); beyond the paper, "speed_fixed" and
+// "speed_hybrid": speed-conditioned sets (speed_conditioned_set.hpp) with a fixed cover
+// or a joint hybrid per speed bin, whose elements per agent vary with the agent's speed.
 
 #include <cstddef>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "covernet/trajset/augment.hpp"
 #include "covernet/trajset/control_profiles.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
+#include "covernet/trajset/speed_conditioned_set.hpp"
 #include "covernet/trajset/trajectory_set.hpp"
 
 namespace covernet::trajset {
@@ -27,6 +31,14 @@ struct GeneralizationOptions {
   std::vector<double> at_m{1.0, 2.0, 4.0};                              // coverage measured at
   std::vector<std::string> families{"fixed", "dynamic", "hybrid", "hybrid_profiles_first"};
   DynamicSetModel model;  // of the dynamic families (its horizon is set to the futures')
+  // Bins, overlap and merging of the speed_* families (family, epsilon and model are set
+  // per row).
+  SpeedConditionedOptions speed;
+  // The fixed and speed_fixed families: stop each greedy at this gain (fixed_cover.hpp).
+  std::size_t min_gain = 1;
+  // Transforms of the train futures every family is built from (augment.hpp); the train
+  // coverage is still measured on the futures as recorded.
+  AugmentOptions augment;
   bool show_progress = true;
 
   std::string validate() const;  // empty when usable, else "<field> = <value>: <rule>"
@@ -36,15 +48,20 @@ struct GeneralizationOptions {
 struct GeneralizationRow {
   std::string family;
   double build_epsilon_m = 0.0;
-  std::size_t elements = 0;          // per agent (the same for every agent of these families)
-  std::size_t elements_dynamic = 0;  // of which control profiles
+  // Elements per agent: the most any test agent gets, and the mean over the test agents
+  // (equal, except for the speed_* families, whose bins differ in size).
+  std::size_t elements = 0;
+  double mean_elements = 0.0;
+  std::size_t elements_dynamic = 0;  // of which control profiles (the most in any bin)
+  std::size_t bins = 1;              // speed bins (speed_* families)
   std::vector<double> coverage;      // per options.at_m: fraction of test futures within it
-  double train_coverage = 0.0;       // fraction of the train futures it covers at build_epsilon_m
+  double train_coverage = 0.0;       // of the train futures as recorded, within build_epsilon_m
   double build_seconds = 0.0;
 };
 
 struct GeneralizationReport {
   std::size_t n_train = 0, n_test = 0, n_profiles_grid = 0;
+  std::size_t n_built_from = 0;  // the train futures after augmentation (n_train without)
   std::vector<double> at_m;
   std::vector<GeneralizationRow> rows;  // family by family, epsilons ascending
 };

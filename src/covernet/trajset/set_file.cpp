@@ -7,6 +7,7 @@
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/io/json_file.hpp"
+#include "covernet/trajset/detail/support.hpp"
 
 namespace covernet::trajset {
 
@@ -15,6 +16,7 @@ namespace {
 using nlohmann::json;
 
 constexpr const char* kFormat = "covernet.dynamic_set";
+constexpr const char* kSpeedFormat = "covernet.speed_conditioned_set";
 constexpr int kVersion = 1;
 
 json profile_json(const ControlProfile& p) {
@@ -28,19 +30,23 @@ json profile_json(const ControlProfile& p) {
   return {{"steering", lateral ? "lateral_accel" : "steer_angle"}, {"segments", segments}};
 }
 
-// Field access that names what is wrong.
+// Field access that names what is wrong. `prefix` is where the object read sits in the
+// document ("bins[2].set" inside a speed-conditioned set; empty at the top).
 class Reader {
  public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
+  explicit Reader(std::string file, std::string prefix = "") : file_(std::move(file)), prefix_(std::move(prefix)) {}
+  Reader within(const std::string& field) const { return Reader(file_, name(prefix_, field)); }
 
   [[noreturn]] void fail(const std::string& field, const std::string& what) const {
-    throw InputError(located(file_, field + ": " + what));
+    const std::string path = name(prefix_, field);
+    throw InputError(located(file_, (path.empty() ? std::string("document") : path) + ": " + what));
   }
   static std::string name(const std::string& field, const std::string& key) {
+    if (key.empty()) return field;
     return field.empty() ? key : field + "." + key;
   }
   const json& at(const json& object, const std::string& key, const std::string& field) const {
-    if (!object.is_object()) fail(field.empty() ? "document" : field, "is not an object");
+    if (!object.is_object()) fail(field, "is not an object");
     const auto it = object.find(key);
     if (it == object.end()) fail(name(field, key), "is missing");
     return *it;
@@ -70,12 +76,10 @@ class Reader {
   }
 
  private:
-  std::string file_;
+  std::string file_, prefix_;
 };
 
-}  // namespace
-
-void write_dynamic_set(const std::filesystem::path& path, const DynamicSet& set) {
+json dynamic_set_json(const DynamicSet& set) {
   const BicycleModelOptions& b = set.model.bicycle;
   json profiles = json::array();
   for (const ControlProfile& p : set.profiles) profiles.push_back(profile_json(p));
@@ -104,21 +108,10 @@ void write_dynamic_set(const std::filesystem::path& path, const DynamicSet& set)
         {"speed_knots_per_octave", set.model.speed_knots_per_octave}}},
       {"profiles", profiles},
       {"fixed", fixed}};
-  io::write_text_atomic(path, doc.dump() + "\n");
+  return doc;
 }
 
-DynamicSet read_dynamic_set(const std::filesystem::path& path) {
-  const std::string where = path.string();
-  const std::string text = io::read_file(path);
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(located(where, std::string("not valid JSON: ") + e.what()));
-  } catch (const json::out_of_range& e) {
-    throw InputError(located(where, io::json_number_overflow_message(text, e)));
-  }
-  const Reader r(where);
+DynamicSet dynamic_set_from_json(const json& doc, const Reader& r) {
   if (r.text(doc, "format", "") != kFormat) r.fail("format", "is not \"" + std::string(kFormat) + "\"");
   if (r.number(doc, "version", "") != kVersion) r.fail("version", "unsupported (this reader knows 1)");
   DynamicSet set;
@@ -210,6 +203,75 @@ DynamicSet read_dynamic_set(const std::filesystem::path& path) {
   }
   if (!set.hybrid && !fixed.empty()) r.fail("fixed", "a dynamic set has no fixed part");
   set.fixed = TrajectorySet(fixed.size(), b.horizon, std::move(xy));
+  return set;
+}
+
+json parse_document(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  const std::string text = io::read_file(path);
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(located(where, std::string("not valid JSON: ") + e.what()));
+  } catch (const json::out_of_range& e) {
+    throw InputError(located(where, io::json_number_overflow_message(text, e)));
+  }
+}
+
+}  // namespace
+
+void write_dynamic_set(const std::filesystem::path& path, const DynamicSet& set) {
+  io::write_text_atomic(path, dynamic_set_json(set).dump() + "\n");
+}
+
+DynamicSet read_dynamic_set(const std::filesystem::path& path) {
+  return dynamic_set_from_json(parse_document(path), Reader(path.string()));
+}
+
+void write_speed_conditioned_set(const std::filesystem::path& path, const SpeedConditionedSet& set) {
+  detail::throw_if_invalid(path.string(), set.validate());
+  json bins = json::array();
+  for (const DynamicSet& b : set.bins) bins.push_back(dynamic_set_json(b));
+  const json doc = {{"format", kSpeedFormat},
+                    {"version", kVersion},
+                    {"family", bin_family_name(set.family)},
+                    {"epsilon_m", set.epsilon_m},
+                    {"overlap_mps", set.overlap_mps},
+                    {"edges_mps", set.edges_mps},
+                    {"bins", bins}};
+  io::write_text_atomic(path, doc.dump() + "\n");
+}
+
+SpeedConditionedSet read_speed_conditioned_set(const std::filesystem::path& path) {
+  const json doc = parse_document(path);
+  const Reader r(path.string());
+  if (doc.is_object() && doc.contains("format") && doc["format"] == kFormat) {
+    return SpeedConditionedSet::from_dynamic_set(dynamic_set_from_json(doc, r));
+  }
+  if (r.text(doc, "format", "") != kSpeedFormat) {
+    r.fail("format", "is not \"" + std::string(kSpeedFormat) + "\" or \"" + std::string(kFormat) + "\"");
+  }
+  if (r.number(doc, "version", "") != kVersion) r.fail("version", "unsupported (this reader knows 1)");
+  SpeedConditionedSet set;
+  const std::string family = r.text(doc, "family", "");
+  const auto parsed = parse_bin_family(family);
+  if (!parsed) r.fail("family", "'" + family + "' is not fixed or hybrid");
+  set.family = *parsed;
+  set.epsilon_m = r.number(doc, "epsilon_m", "");
+  set.overlap_mps = r.number(doc, "overlap_mps", "");
+  const json& edges = r.at(doc, "edges_mps", "");
+  if (!edges.is_array()) r.fail("edges_mps", "is not an array");
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    if (!edges[i].is_number()) r.fail("edges_mps[" + std::to_string(i) + "]", "is not a number");
+    set.edges_mps.push_back(edges[i].get<double>());
+  }
+  const json& bins = r.at(doc, "bins", "");
+  if (!bins.is_array()) r.fail("bins", "is not an array");
+  for (std::size_t b = 0; b < bins.size(); ++b) {
+    set.bins.push_back(dynamic_set_from_json(bins[b], r.within("bins[" + std::to_string(b) + "]")));
+  }
+  // Edge order, counts, empty bins and horizons: the set's own rules, named by field.
+  if (const std::string problem = set.validate(); !problem.empty()) throw InputError(located(path.string(), problem));
   return set;
 }
 

@@ -23,6 +23,7 @@
 #include <filesystem>
 
 #include "covernet/trajset/dynamic_set.hpp"
+#include "covernet/trajset/speed_conditioned_set.hpp"
 
 namespace covernet::trajset {
 
@@ -33,5 +34,22 @@ void write_dynamic_set(const std::filesystem::path& path, const DynamicSet& set)
 // (missing or mistyped fields, unknown kind, invalid model or profile, ragged or
 // non-finite fixed trajectories, a horizon that disagrees with the model).
 DynamicSet read_dynamic_set(const std::filesystem::path& path);
+
+// Speed-conditioned sets (speed_conditioned_set.hpp):
+//
+//   {
+//     "format": "covernet.speed_conditioned_set", "version": 1,
+//     "family": "fixed" | "hybrid", "epsilon_m": 2.0, "overlap_mps": 0.5,
+//     "edges_mps": [e0, e1, ...],        // interior edges: bins [0,e0), [e0,e1), ..., [e_last, inf)
+//     "bins": [{dynamic set document as above}, ...]   // edges + 1 of them, in speed order
+//   }
+//
+// Atomic; InputError naming the file when `set` is invalid.
+void write_speed_conditioned_set(const std::filesystem::path& path, const SpeedConditionedSet& set);
+
+// Reads either format: a covernet.dynamic_set file comes back as one bin, so that every
+// consumer of speed-dependent sets reads through here. Strict as read_dynamic_set, with
+// fields inside a bin named from the top ("bins[2].profiles[0].steering").
+SpeedConditionedSet read_speed_conditioned_set(const std::filesystem::path& path);
 
 }  // namespace covernet::trajset
