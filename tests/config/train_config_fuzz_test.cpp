@@ -24,8 +24,10 @@ TEST(TrainConfigFuzz, MutatedConfigsParseOrNameTheFieldAtFault) {
   json rich = json::parse(R"({
     "model": {"kind": "covernet", "backbone": "resnet18", "trajectory_set": "sets/fixed_eps4.npy",
               "input_rows": 100, "input_cols": 60, "matching": "mean", "horizon_points": 12},
-    "data": {"dataroot": "/data/nuscenes", "version": "v1.0-mini", "train_split": "mini_train",
-             "val_split": "mini_val", "max_train_samples": 100, "max_val_samples": 20},
+    "data": {"dataroot": "/data/nuscenes", "version": "v1.0-mini", "train_split": "mini_fit",
+             "select_split": "mini_select", "val_split": "mini_val", "max_train_samples": 100, "max_val_samples": 20,
+             "splits": {"mini_select": {"from": "mini_train", "scenes": ["scene-1077", "scene-1094"]},
+                        "mini_fit": {"from": "mini_train", "except_scenes": ["scene-1077", "scene-1094"]}}},
     "raster": {"resolution_m": 0.5, "meters_ahead": 40, "meters_behind": 10, "meters_left": 15,
                "meters_right": 15, "fade": "value", "history_s": 2.0, "devkit_parity": false},
     "optimizer": {"name": "sgd", "lr": 0.0001, "momentum": 0.9, "weight_decay": 0.0005},

@@ -130,6 +130,42 @@ TEST(TrainConfig, ErrorsNameTheField) {
       << error_of(j);
 }
 
+TEST(TrainConfig, SelectsOnSelectSplitAndKeepsItApartFromValSplit) {
+  // Without select_split, val_split picks best.pt, as it always did.
+  TrainConfig c = parse_train_config(minimal(), "cfg.json");
+  EXPECT_EQ(c.selection_split(), "val");
+  EXPECT_EQ(c.split_roles().eval, "");
+  json j = minimal();
+  j["data"]["select_split"] = "train_val";
+  c = parse_train_config(j, "cfg.json");
+  EXPECT_EQ(c.selection_split(), "train_val");
+  EXPECT_EQ(c.split_roles().eval, "val");
+  EXPECT_EQ(to_json(parse_train_config(to_json(c), "again")), to_json(c));
+  // Selecting on the evaluation split: refused unless asked for.
+  j["data"]["select_split"] = "val";
+  EXPECT_NE(error_of(j).find("cfg.json: data.select_split: 'val' is the val_split too: the best epoch would be "
+                             "picked on the evaluation split (set allow_selection_on_eval_split to true"),
+            std::string::npos)
+      << error_of(j);
+  j["data"]["allow_selection_on_eval_split"] = true;
+  EXPECT_EQ(error_of(j), "");
+  // Fitting on the selection split.
+  j = minimal();
+  j["data"]["val_split"] = "train";
+  EXPECT_NE(error_of(j).find("cfg.json: data.val_split: 'train' is the train_split too"), std::string::npos)
+      << error_of(j);
+  // Derived splits are read and kept.
+  j = minimal();
+  j["data"]["splits"] = {{"hold", {{"from", "train"}, {"scenes", {"scene-0500"}}}}};
+  j["data"]["select_split"] = "hold";
+  c = parse_train_config(j, "cfg.json");
+  ASSERT_EQ(c.splits.size(), 1u);
+  EXPECT_EQ(c.splits[0].defined_at, "cfg.json: data.splits.hold");
+  j["data"]["splits"]["hold"]["scenes"] = "scene-0500";
+  EXPECT_NE(error_of(j).find("cfg.json: data.splits.hold.scenes: expected an array of strings"), std::string::npos)
+      << error_of(j);
+}
+
 TEST(LearningRate, DropsAfterTheConfiguredEpochs) {
   TrainConfig c;
   c.lr = 0.1;

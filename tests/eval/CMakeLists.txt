@@ -1,6 +1,6 @@
 covernet_test(eval
   SOURCES metrics_test.cpp smoothing_spline_test.cpp off_road_test.cpp polygon_drivable_area_test.cpp
-          evaluate_test.cpp
+          evaluate_test.cpp bootstrap_test.cpp
   DEPS covernet::eval covernet::predict covernet::data nlohmann_json::nlohmann_json)
 
 # `covernet predict` / `covernet evaluate` end to end: a binary of its own, so that the

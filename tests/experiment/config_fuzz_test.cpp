@@ -23,7 +23,10 @@ using nlohmann::json;
 TEST(ExperimentConfigFuzz, MutatedConfigsParseOrNameTheFieldAtFault) {
   json nuscenes = json::parse(R"({
     "name": "mini",
-    "data": {"source": "nuscenes", "version": "v1.0-mini", "train_split": "mini_train", "val_split": "mini_val"},
+    "data": {"source": "nuscenes", "version": "v1.0-mini",
+             "splits": {"mini_select": {"from": "mini_train", "scenes": ["scene-1077", "scene-1094"]},
+                        "mini_fit": {"from": "mini_train", "except_scenes": ["scene-1077", "scene-1094"]}},
+             "train_split": "mini_fit", "select_split": "mini_select", "val_split": "mini_val"},
     "sets": {"fixed_epsilons_m": [2, 4, 8], "dynamic_epsilons_m": [3], "hybrid_epsilons_m": [4]},
     "training": {"model": {"backbone": "resnet50"}, "optimizer": {"name": "sgd", "lr": 0.0001},
                  "schedule": {"lr_drop_epochs": [10], "lr_drop_factor": 0.1}, "epochs": 20, "batch_size": 16},

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "covernet/core/error.hpp"
+#include "covernet/data/nuscenes/split.hpp"
 #include "covernet/io/atomic_file.hpp"
 
 namespace covernet::experiment {
@@ -13,7 +14,7 @@ namespace {
 using nlohmann::json;
 
 json minimal() {
-  return json::parse(R"({"name": "t", "data": {"source": "synth", "scenes": 2, "seed": 3},
+  return json::parse(R"({"name": "t", "data": {"source": "synth", "scenes": 3, "seed": 3},
                          "models": [{"name": "cv", "kind": "constant_velocity_heading"}]})");
 }
 
@@ -31,11 +32,15 @@ TEST(ExperimentConfig, MinimalHasTheDocumentedDefaults) {
   const ExperimentConfig c = parse_experiment_config(minimal(), "cfg.json");
   EXPECT_EQ(c.name, "t");
   EXPECT_EQ(c.data.source, DataSource::kSynth);
-  EXPECT_EQ(c.data.scenes, 2);
+  EXPECT_EQ(c.data.scenes, 3);
   EXPECT_EQ(c.data.seed, 3u);
   EXPECT_EQ(c.data.version, "v1.0-synth");
   EXPECT_EQ(c.data.train_split, "train");
   EXPECT_EQ(c.data.val_split, "val");
+  // The synthetic world holds train_val out of train (select_fraction of its non-val scenes).
+  EXPECT_EQ(c.data.select_split, "train_val");
+  EXPECT_DOUBLE_EQ(c.data.select_fraction, 0.2);
+  EXPECT_FALSE(c.data.allow_selection_on_eval_split);
   EXPECT_EQ(c.sets.fixed_epsilons_m, (std::vector<double>{2, 4, 8}));
   EXPECT_EQ(c.evaluation.hit_k_max, 15);
   EXPECT_EQ(c.evaluation.top_modes, 25);
@@ -85,6 +90,16 @@ TEST(ExperimentConfig, ErrorsNameTheFileAndTheField) {
   const Case cases[] = {
       {R"({"data": {"source": "carla"}})", "cfg.json: data.source: 'carla' is not one of synth, nuscenes"},
       {R"({"data": {"scenes": 1}})", "data.scenes"},
+      {R"({"data": {"scenes": 2}})", "cfg.json: data.scenes: 2: a train, a train_val (selection) and a val scene need >= 3"},
+      {R"({"data": {"select_fraction": 1}})", "cfg.json: data.select_fraction: 1 must be < 1"},
+      {R"({"data": {"select_split": "val"}})", "cfg.json: data.select_split: 'val' is the val_split too: the best "
+                                             "epoch would be picked on the evaluation split (set "
+                                             "allow_selection_on_eval_split to true"},
+      {R"({"data": {"select_split": "train"}})", "cfg.json: data.select_split: 'train' is the train_split too"},
+      {R"({"data": {"val_split": "train"}})", "cfg.json: data.val_split: 'train' is the train_split too"},
+      {R"({"data": {"select_split": ""}})", "cfg.json: data.select_split: must not be empty"},
+      {R"({"training": {"data": {"select_split": "val"}}})", "training.data.select_split: is set by the experiment"},
+      {R"({"training": {"data": {"splits": {}}}})", "training.data.splits: is set by the experiment"},
       {R"({"data": {"sceens": 4}})", "cfg.json: data.sceens: unknown field"},
       {R"({"data": {"source": "nuscenes", "scenes": null, "seed": null}})", "data.version: is required"},
       {R"({"sets": {"fixed_epsilons_m": [2, -1]}})", "sets.fixed_epsilons_m[1]: -1 must be > 0"},
@@ -113,6 +128,105 @@ TEST(ExperimentConfig, ErrorsNameTheFileAndTheField) {
     const std::string e = error_of(j);
     EXPECT_NE(e.find(c.expected), std::string::npos) << c.patch << " -> '" << e << "'";
   }
+}
+
+json mini_config() {
+  json j = minimal();
+  j["data"] = json::parse(R"({"source": "nuscenes", "version": "v1.0-mini",
+    "splits": {"mini_select": {"from": "mini_train", "scenes": ["scene-1077", "scene-1094"]},
+               "mini_fit": {"from": "mini_train", "except_scenes": ["scene-1077", "scene-1094"]}},
+    "train_split": "mini_fit", "select_split": "mini_select", "val_split": "mini_val"})");
+  return j;
+}
+
+TEST(ExperimentConfig, SelectionSplitIsHeldOutAndRefusedOnTheEvaluationSplit) {
+  const ExperimentConfig c = parse_experiment_config(mini_config(), "cfg.json");
+  EXPECT_EQ(c.data.select_split, "mini_select");
+  ASSERT_EQ(c.data.splits.size(), 2u);
+  // A config that names no selection split and trains on something other than train
+  // has nothing held out: refused, saying how to fix it.
+  json legacy = minimal();
+  legacy["data"] = {{"source", "nuscenes"}, {"version", "v1.0-mini"}, {"train_split", "mini_train"}, {"val_split", "mini_val"}};
+  std::string e = error_of(legacy);
+  EXPECT_NE(e.find("cfg.json: data.select_split: is required: the split the best epoch is picked on, held out of "
+                   "train_split 'mini_train' and apart from val_split 'mini_val'"),
+            std::string::npos)
+      << e;
+  // ... unless it asks to select on the evaluation split.
+  legacy["data"]["allow_selection_on_eval_split"] = true;
+  EXPECT_EQ(parse_experiment_config(legacy, "cfg.json").data.select_split, "mini_val");
+  // nuScenes trainval: train_val is the default selection split of train.
+  json paper = minimal();
+  paper["data"] = {{"source", "nuscenes"}, {"version", "v1.0-trainval"}};
+  EXPECT_EQ(parse_experiment_config(paper, "cfg.json").data.select_split, "train_val");
+  // Fitted on the scenes it selects on.
+  json overlap = mini_config();
+  overlap["data"]["train_split"] = "mini_train";
+  e = error_of(overlap);
+  EXPECT_NE(e.find("cfg.json: data.select_split: 'mini_select' shares 2 of its 2 scenes (scene-1077, scene-1094) "
+                   "with train_split 'mini_train'"),
+            std::string::npos)
+      << e;
+  // A scene the base split does not hold: the file, the field and the scene.
+  json unknown = mini_config();
+  unknown["data"]["splits"]["mini_select"]["scenes"][1] = "scene-0103";
+  e = error_of(unknown);
+  EXPECT_NE(e.find("cfg.json: data.splits.mini_select.scenes[1]: 'scene-0103' is not a scene of split 'mini_train' "
+                   "(scene-0061, scene-0553, "),
+            std::string::npos)
+      << e;
+  unknown = mini_config();
+  unknown["data"]["splits"]["mini_fit"]["except_scenes"][0] = "scene-0916";
+  e = error_of(unknown);
+  EXPECT_NE(e.find("cfg.json: data.splits.mini_fit.except_scenes[0]: 'scene-0916' is not a scene of split 'mini_train'"),
+            std::string::npos)
+      << e;
+}
+
+TEST(ExperimentConfig, LearnedModelsSelectOnTheSelectionSplit) {
+  json j = mini_config();
+  j["models"].push_back({{"name", "mtp3"}, {"kind", "mtp"}, {"num_modes", 3}});
+  const ExperimentConfig c = parse_experiment_config(j, "cfg.json");
+  const config::TrainConfig& t = c.find_model("mtp3")->training;
+  EXPECT_EQ(t.train_split, "mini_fit");
+  EXPECT_EQ(t.selection_split(), "mini_select");
+  EXPECT_EQ(t.val_split, "mini_val");
+  ASSERT_EQ(t.splits.size(), 2u);
+  EXPECT_EQ(to_json(c).at("data").at("select_split"), "mini_select");
+  EXPECT_EQ(to_json(c).at("data").at("splits"), j["data"]["splits"]);
+}
+
+TEST(ExperimentConfig, TrainingSeedsGiveOneRunPerSeed) {
+  json j = minimal();
+  j["training"] = {{"seeds", {0, 1, 2}}};
+  j["models"].push_back({{"name", "mtp3"}, {"kind", "mtp"}, {"num_modes", 3}});
+  j["models"].push_back({{"name", "mtp1"}, {"kind", "mtp"}, {"num_modes", 1}, {"training", {{"seed", 7}}}});
+  j["models"].push_back({{"name", "mtp2"}, {"kind", "mtp"}, {"num_modes", 2}, {"training", {{"seeds", {4, 5}}}}});
+  const ExperimentConfig c = parse_experiment_config(j, "cfg.json");
+  EXPECT_EQ(c.training_seeds, (std::vector<std::uint64_t>{0, 1, 2}));
+  EXPECT_EQ(c.find_model("mtp3")->seeds, (std::vector<std::uint64_t>{0, 1, 2}));
+  EXPECT_TRUE(c.find_model("mtp1")->seeds.empty());  // its own seed: one run
+  EXPECT_EQ(c.find_model("mtp1")->training.seed, 7u);
+  EXPECT_EQ(c.find_model("mtp2")->seeds, (std::vector<std::uint64_t>{4, 5}));
+  EXPECT_TRUE(c.find_model("cv")->seeds.empty());
+  // A single "seed" keeps meaning one run.
+  json one = minimal();
+  one["training"] = {{"seed", 3}};
+  one["models"].push_back({{"name", "mtp3"}, {"kind", "mtp"}, {"num_modes", 3}});
+  const ExperimentConfig single = parse_experiment_config(one, "cfg.json");
+  EXPECT_TRUE(single.find_model("mtp3")->seeds.empty());
+  EXPECT_EQ(single.find_model("mtp3")->training.seed, 3u);
+  // Mistakes name the field.
+  j["training"] = {{"seeds", {0, 0}}};
+  EXPECT_NE(error_of(j).find("cfg.json: training.seeds[1]: 0 is listed twice"), std::string::npos) << error_of(j);
+  j["training"] = {{"seeds", json::array()}};
+  EXPECT_NE(error_of(j).find("cfg.json: training.seeds: must list at least one seed"), std::string::npos) << error_of(j);
+  j["training"] = {{"seeds", {1}}, {"seed", 1}};
+  EXPECT_NE(error_of(j).find("cfg.json: training.seeds: give one of \"seed\" (one run) and \"seeds\""), std::string::npos)
+      << error_of(j);
+  j["training"] = {{"seeds", {-1}}};
+  EXPECT_NE(error_of(j).find("cfg.json: training.seeds[0]: -1 is not an integer in [0, 2147483647]"), std::string::npos)
+      << error_of(j);
 }
 
 TEST(ExperimentConfig, ModelEntriesAreChecked) {
@@ -154,7 +268,26 @@ TEST(ExperimentConfig, ShippedConfigsParse) {
     }
     EXPECT_TRUE(has_covernet) << path;
     EXPECT_TRUE(has_baseline) << path;
+    // Fitted, selection and evaluation splits: three different splits.
+    EXPECT_NE(c.data.select_split, c.data.val_split) << path;
+    EXPECT_NE(c.data.select_split, c.data.train_split) << path;
+    EXPECT_FALSE(c.data.allow_selection_on_eval_split) << path;
   }
+  // The shipped nuScenes protocols share no scene between their splits (the challenge's
+  // lists, computed here from the official scene lists, independently of the config).
+  namespace ns = data::nuscenes;
+  const ExperimentConfig mini = load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-mini.json");
+  const std::vector<std::string> held_out = {"scene-1077", "scene-1094"};
+  EXPECT_EQ(ns::split_scenes("/nonexistent", mini.data.select_split, nullptr, mini.data.splits), held_out);
+  const auto fit = ns::split_scenes("/nonexistent", mini.data.train_split, nullptr, mini.data.splits);
+  EXPECT_EQ(fit.size(), 6u);
+  EXPECT_TRUE(ns::shared_scenes(fit, held_out).empty());
+  EXPECT_EQ(mini.data.val_split, "mini_val");
+  const ExperimentConfig paper_splits =
+      load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-paper.json");
+  EXPECT_EQ(paper_splits.data.train_split, "train");
+  EXPECT_EQ(paper_splits.data.select_split, "train_val");
+  EXPECT_EQ(paper_splits.data.val_split, "val");
   const ExperimentConfig paper = load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-paper.json");
   EXPECT_EQ(paper.data.source, DataSource::kNuScenes);
   EXPECT_EQ(paper.training.model.backbone, config::Backbone::kResNet50);

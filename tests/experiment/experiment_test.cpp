@@ -140,6 +140,29 @@ TEST_F(ExperimentRun, WritesEveryReportFileWithOneFiniteRowPerModel) {
   }
 }
 
+TEST_F(ExperimentRun, TheReportNamesTheSelectionAndTheEvaluationSplit) {
+  const fs::path& d = *dir_;
+  const json results = json::parse(io::read_file(d / "results.json"));
+  EXPECT_EQ(results.at("splits"), json::parse(R"({"train": "train", "select": "train_val", "eval": "val",
+                                                  "allow_selection_on_eval_split": false, "derived": {}})"));
+  EXPECT_NE(io::read_file(d / "results.md")
+                .find("evaluated on the val split (synth data); models fitted on the train split, their best epoch "
+                      "selected on the train_val split."),
+            std::string::npos);
+  // The world: three scenes, one per split, none shared.
+  EXPECT_EQ(json::parse(io::read_file(d / "data/world/maps/prediction/splits.json")),
+            json::parse(R"({"train": ["synth-0000"], "train_val": ["synth-0001"], "val": ["synth-0002"]})"));
+  const json& data = results.at("data").at("data");
+  EXPECT_EQ(data.at("select_scenes"), 1);
+  EXPECT_GT(data.at("select_samples").get<int>(), 0);
+  if (built_with_training()) {
+    // The learned model picked its best epoch on train_val, kept apart from val.
+    const json tc = json::parse(io::read_file(d / "models/covernet_eps8/train_config.json"));  // one run: no seed folder
+    EXPECT_EQ(tc.at("data").at("select_split"), "train_val");
+    EXPECT_EQ(tc.at("data").at("val_split"), "val");
+  }
+}
+
 TEST_F(ExperimentRun, PredictionsAreValidSubmissions) {
   const json results = json::parse(io::read_file(*dir_ / "results.json"));
   for (const json& row : results.at("rows")) {
@@ -270,9 +293,75 @@ TEST(Experiment, ALearnedModelNeedsTheLibtorchBuild) {
   fs::remove_all(d);
 }
 
+// training.seeds: one training and one evaluation per seed, the model's row their mean
+// and spread, every run kept in results.json.
+TEST(Experiment, EachSeedTrainsAndTheRowShowsTheirSpread) {
+  if (!built_with_training()) GTEST_SKIP() << "this build has no libtorch: no learned model to train per seed";
+  json j = testing::tiny_experiment_config(true);
+  j["training"]["seeds"] = {0, 1};
+  j["models"] = json::array({j["models"][0], j["models"][2]});  // cv, covernet_eps8
+  j["evaluation"]["examples"] = 0;
+  const ExperimentConfig c = parse_experiment_config(j, "tiny.json");
+  const fs::path d = testing::temp_dir("experiment_seeds");
+  const json summary = run_experiment(c, options_for(d)).summary;
+  for (const char* stage : {"train/covernet_eps8/seed0", "train/covernet_eps8/seed1", "eval/covernet_eps8/seed0",
+                            "eval/covernet_eps8/seed1", "eval/covernet_eps8"}) {
+    EXPECT_EQ(summary.at("stages").at(stage), "ran") << stage;
+  }
+  EXPECT_EQ(json::parse(io::read_file(d / "models/covernet_eps8/seed1/train_config.json")).at("seed"), 1);
+  const json results = json::parse(io::read_file(d / "results.json"));
+  const json& row = results.at("rows").at(1);
+  ASSERT_EQ(row.at("model"), "covernet_eps8");
+  ASSERT_EQ(row.at("runs").size(), 2u);
+  EXPECT_EQ(row.at("seeds"), json::parse("[0, 1]"));
+  for (const char* key : {"minADE_1", "minADE_5", "FDE", "HitRate_5_2m"}) {
+    // The mean and the sample standard deviation of the two runs, computed here.
+    const double a = row.at("runs")[0].at(key).get<double>(), b = row.at("runs")[1].at(key).get<double>();
+    EXPECT_DOUBLE_EQ(row.at(key).get<double>(), (a + b) / 2.0) << key;
+    EXPECT_NEAR(row.at("std").at(key).get<double>(), std::abs(a - b) / std::sqrt(2.0), 1e-12) << key;
+    const auto ci = row.at("ci95").at(key).get<std::vector<double>>();
+    EXPECT_LE(ci[0], ci[1]) << key;
+  }
+  // Each run's per-agent values average to its row's number (evaluate()'s mean).
+  const json agents = json::parse(io::read_file(d / "models/covernet_eps8/seed0/per_agent.json"));
+  const auto ade5 = agents.at("minADE_5").get<std::vector<double>>();
+  ASSERT_EQ(ade5.size(), row.at("runs")[0].at("n").get<std::size_t>());
+  double sum = 0.0;
+  for (double v : ade5) sum += v;
+  EXPECT_NEAR(sum / static_cast<double>(ade5.size()), row.at("runs")[0].at("minADE_5").get<double>(), 1e-9);
+  // The physics baseline: one run, an interval but no spread over seeds.
+  const json& cv = results.at("rows").at(0);
+  EXPECT_FALSE(cv.contains("std"));
+  EXPECT_TRUE(cv.at("ci95").contains("minADE_1"));
+  EXPECT_NE(io::read_file(d / "results.md").find(" ± "), std::string::npos);
+  fs::remove_all(d);
+}
+
+// What the config cannot know when it loads (the synthetic world's scene lists) is
+// checked against the dataroot before any set is built.
+TEST(Experiment, ASelectionSplitSharingScenesWithTrainIsRefusedAtTheDataStage) {
+  json j = testing::tiny_experiment_config(false);
+  j["data"]["splits"] = {{"hold", {{"from", "train"}, {"scenes", {"synth-0000"}}}}};
+  j["data"]["select_split"] = "hold";
+  const ExperimentConfig c = parse_experiment_config(j, "tiny.json");
+  const fs::path d = testing::temp_dir("experiment_overlap");
+  try {
+    run_experiment(c, options_for(d));
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("tiny.json: data.select_split: 'hold' shares 1 of its 1 scenes (synth-0000) "
+                                         "with train_split 'train'"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(d / "stages" / "futures.done.json"));
+  fs::remove_all(d);
+}
+
 TEST(Experiment, NuscenesDataNeedsAnExistingDataroot) {
   json j = testing::tiny_experiment_config(false);
-  j["data"] = {{"source", "nuscenes"}, {"version", "v1.0-mini"}, {"train_split", "mini_train"}, {"val_split", "mini_val"}};
+  j["data"] = {{"source", "nuscenes"}, {"version", "v1.0-mini"}, {"train_split", "mini_train"}, {"val_split", "mini_val"},
+               {"allow_selection_on_eval_split", true}};
   const ExperimentConfig c = parse_experiment_config(j, "mini.json");
   const fs::path d = testing::temp_dir("experiment_nodata");
   try {

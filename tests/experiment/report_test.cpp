@@ -67,6 +67,17 @@ TEST(ReportTable, RowsAgainstHandWrittenMarkdown) {
   EXPECT_EQ(markdown_table({}, 2.0), std::string(kHeader) + kSeparator);
 }
 
+TEST(ReportTable, SpreadOverSeedsAndIntervalsOverAgents) {
+  json row = cv_row();
+  row["std"] = {{"minADE_1", 0.0512}, {"HitRate_5_2m", 0.01}};
+  row["ci95"] = {{"minADE_1", {1.1, 1.3749}}, {"MissRate_5_2m", {0.8, 0.95}}};
+  const std::string table = markdown_table({row}, 2.0);
+  EXPECT_NE(table.find("| Const. vel. | 1 | 1.23 ± 0.05 [1.10, 1.37] | 1.00 | 2.35 | 12.50 | 2.50 | 0.123 ± 0.010 | "
+                       "0.877 [0.800, 0.950] | 1.000 | 30 |"),
+            std::string::npos)
+      << table;
+}
+
 TEST(ReportTable, TheHitRateColumnFollowsTheDistance) {
   json row = cv_row();
   row["HitRate_5_4m"] = 0.5;  // the 2 m value is not the one shown at 4 m

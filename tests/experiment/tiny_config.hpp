@@ -1,5 +1,6 @@
 #pragma once
-// The tiny study the experiment tests run: a synthetic world of two scenes, a coarse
+// The tiny study the experiment tests run: a synthetic world of three scenes (one each of
+// train, train_val for model selection, and val), a coarse
 // control grid (so the dynamic sets take milliseconds), 30 val samples, both physics
 // baselines and, in a build with libtorch, a tiny CoverNet trained for one epoch.
 
@@ -10,7 +11,7 @@ namespace covernet::testing {
 inline nlohmann::json tiny_experiment_config(bool with_learned) {
   nlohmann::json j = nlohmann::json::parse(R"({
     "name": "tiny",
-    "data": {"source": "synth", "scenes": 2, "seed": 1},
+    "data": {"source": "synth", "scenes": 3, "seed": 1},
     "sets": {"fixed_epsilons_m": [4, 8], "fixed_sizes": [8], "dynamic_epsilons_m": [4],
              "hybrid_epsilons_m": [4], "curve_epsilons_m": [4, 8], "coverage_epsilons_m": [2, 4],
              "picture_speeds_mps": [8], "control_grid": "lat=-2:2:1,lon=-2:2:1"},

@@ -70,6 +70,42 @@ TEST(Split, ValSceneRuleSpreadsScenes) {
   EXPECT_FALSE(is_val_scene(0, 1, 0.2));
 }
 
+TEST(Split, SelectionScenesAreHeldOutOfTheNonValScenes) {
+  using S = SceneSplit;
+  // val: scenes 4 and 9 (every fifth); of the other eight (0 1 2 3 5 6 7 8), every fourth
+  // is train_val: the 4th and the 8th, scenes 3 and 8.
+  EXPECT_EQ(scene_splits(10, 0.2, 0.25),
+            (std::vector<S>{S::kTrain, S::kTrain, S::kTrain, S::kSelect, S::kVal, S::kTrain, S::kTrain, S::kTrain,
+                            S::kSelect, S::kVal}));
+  // Three scenes: at least one of each.
+  EXPECT_EQ(scene_splits(3, 0.2, 0.2), (std::vector<S>{S::kTrain, S::kSelect, S::kVal}));
+  // select_fraction 0: the old two-way split.
+  EXPECT_EQ(scene_splits(3, 0.2, 0.0), (std::vector<S>{S::kTrain, S::kTrain, S::kVal}));
+  SynthOptions o = small_options("x", 1);
+  o.select_fraction = 1.0;
+  EXPECT_NE(o.validate().find("select_fraction"), std::string::npos);
+}
+
+TEST(Dataroot, SelectFractionWritesADisjointTrainValSplit) {
+  // Without select_fraction the split file is as before: train and val only.
+  EXPECT_FALSE(load(dataroot() / "maps" / "prediction" / "splits.json").contains("train_val"));
+  const fs::path d = covernet::testing::temp_dir("synth_select");
+  SynthOptions o = small_options(d, 7);
+  o.scenes = 3;
+  o.select_fraction = 0.2;
+  o.write_map_masks = false;
+  const SynthSummary sum = generate_dataroot(o);
+  const json splits = load(d / "maps" / "prediction" / "splits.json");
+  EXPECT_EQ(splits, json::parse(R"({"train": ["synth-0000"], "train_val": ["synth-0001"], "val": ["synth-0002"]})"));
+  EXPECT_EQ(sum.train_scenes, 1);
+  EXPECT_EQ(sum.select_scenes, 1);
+  EXPECT_EQ(sum.val_scenes, 1);
+  const json pred = load(d / "maps" / "prediction" / "prediction_scenes.json");
+  EXPECT_EQ(sum.select_samples, pred.at("synth-0001").size());
+  EXPECT_EQ(sum.train_samples + sum.select_samples + sum.val_samples, sum.prediction_samples);
+  fs::remove_all(d);
+}
+
 TEST(Dataroot, LayoutIsTheRealOnes) {
   const fs::path& d = dataroot();
   for (const char* t : kTables) EXPECT_TRUE(fs::exists(d / "v1.0-synth" / (std::string(t) + ".json"))) << t;

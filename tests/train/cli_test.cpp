@@ -18,37 +18,43 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using covernet::testing::run_cli;
 
-TEST(TrainCli, TrainsThenPredictsWithTheBestCheckpoint) {
-  const auto dir = covernet::testing::temp_dir("train_cli");
+// A small world in dir/world: one map, short scenes, few agents.
+synth::SynthOptions small_world(const fs::path& dir, int scenes, double val_fraction, double select_fraction = 0.0) {
   synth::SynthOptions o;
   o.out = dir / "world";
-  o.scenes = 2;
+  o.scenes = scenes;
   o.maps = 1;
-  o.val_fraction = 0.5;
+  o.val_fraction = val_fraction;
+  o.select_fraction = select_fraction;
   o.traffic.scene_seconds = 10.0;
   o.traffic.vehicles = 4;
   o.traffic.pedestrians = 2;
   o.write_map_masks = false;
   o.show_progress = false;
   synth::generate_dataroot(o);
+  return o;
+}
 
-  const json config = {
-      {"model", {{"kind", "mtp"}, {"num_modes", 3}, {"backbone", "tiny"}, {"input_rows", 32}, {"input_cols", 32}}},
-      {"data",
-       {{"dataroot", (dir / "world").string()},
-        {"version", o.version},
-        {"train_split", "train"},
-        {"val_split", "val"},
-        {"max_train_samples", 16},
-        {"max_val_samples", 6}}},
-      {"raster", {{"resolution_m", 1.0}, {"meters_ahead", 24}, {"meters_behind", 8}, {"meters_left", 16},
-                  {"meters_right", 16}}},
-      {"optimizer", {{"lr", 1e-3}}},
-      {"batch_size", 4},
-      {"epochs", 2},
-      {"seed", 3},
-      {"threads", 1},
-      {"loader_threads", 2}};
+// MTP on the tiny backbone over 32 x 32 rasters at 1 m/px, trained on the world's train split.
+json tiny_mtp_config(const synth::SynthOptions& world, int modes) {
+  return {{"model", {{"kind", "mtp"}, {"num_modes", modes}, {"backbone", "tiny"}, {"input_rows", 32}, {"input_cols", 32}}},
+          {"data", {{"dataroot", world.out.string()}, {"version", world.version}, {"train_split", "train"}, {"val_split", "val"}}},
+          {"raster", {{"resolution_m", 1.0}, {"meters_ahead", 24}, {"meters_behind", 8}, {"meters_left", 16},
+                      {"meters_right", 16}}},
+          {"optimizer", {{"lr", 1e-3}}},
+          {"batch_size", 4},
+          {"threads", 1}};
+}
+
+TEST(TrainCli, TrainsThenPredictsWithTheBestCheckpoint) {
+  const auto dir = covernet::testing::temp_dir("train_cli");
+  const synth::SynthOptions o = small_world(dir, 2, 0.5);
+  json config = tiny_mtp_config(o, 3);
+  config["data"]["max_train_samples"] = 16;
+  config["data"]["max_val_samples"] = 6;
+  config["epochs"] = 2;
+  config["seed"] = 3;
+  config["loader_threads"] = 2;
   io::write_text_atomic(dir / "config.json", config.dump(2));
   const std::string run = (dir / "run").string();
 
@@ -91,6 +97,45 @@ TEST(TrainCli, TrainsThenPredictsWithTheBestCheckpoint) {
                   " --split val --model " + run + "/best.pt --out " + preds + " --top 30 --quiet",
               dir.string());
   EXPECT_EQ(r.exit_code, 1);
+}
+
+// best.pt is picked on select_split (here the world's train_val), never on the
+// evaluation split; selecting on it, or on scenes the model was fitted on, is refused
+// before any work.
+TEST(TrainCli, SelectsTheBestEpochOnTheSelectionSplit) {
+  const auto dir = covernet::testing::temp_dir("train_cli_select");
+  json config = tiny_mtp_config(small_world(dir, 3, 0.2, 0.5), 1);
+  config["data"]["select_split"] = "train_val";
+  config["data"]["max_train_samples"] = 8;
+  config["data"]["max_val_samples"] = 4;
+  config["epochs"] = 1;
+  config["loader_threads"] = 1;
+  const auto train_with = [&](const json& c, const std::string& out) {
+    io::write_text_atomic(dir / "config.json", c.dump(2));
+    return run_cli("train --config " + (dir / "config.json").string() + " --out " + (dir / out).string(), dir.string());
+  };
+  auto r = train_with(config, "run");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.last_line()).at("select_split"), "train_val");
+  EXPECT_NE(r.err.find("validation samples of split 'train_val' (best.pt is selected on it)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("split 'val'"), std::string::npos) << r.err;  // the evaluation split is never loaded
+
+  json on_eval = config;
+  on_eval["data"]["select_split"] = "val";
+  r = train_with(on_eval, "run_on_eval");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("data.select_split: 'val' is the val_split too"), std::string::npos) << r.err;
+
+  json overlap = config;
+  overlap["data"]["splits"] = {{"hold", {{"from", "train"}, {"scenes", {"synth-0000"}}}}};
+  overlap["data"]["select_split"] = "hold";
+  r = train_with(overlap, "run_overlap");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("data.select_split: 'hold' shares 1 of its 1 scenes (synth-0000) with train_split 'train'"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir / "run_overlap" / "last.pt"));
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -47,6 +47,7 @@ int run_train(const TrainArgs& a) {
                    {"epochs_done", r.epochs_done},
                    {"steps_done", r.steps_done},
                    {"best_val_minADE_5", r.best_val_min_ade_5},
+                   {"select_split", config.selection_split()},
                    {"best", r.best_checkpoint.string()},
                    {"last", r.last_checkpoint.string()},
                    {"world_size", env.world_size},

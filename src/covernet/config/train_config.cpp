@@ -72,12 +72,29 @@ std::string TrainConfig::validate() const {
   if (std::string problem = validate_optimisation(); !problem.empty()) return problem;
   if (std::string problem = model.validate(); !problem.empty()) return "model." + problem;
   if (std::string problem = raster.validate(); !problem.empty()) return "raster." + problem;
+  if (!selection_split().empty()) {
+    // By name only: a dataroot's splits.json may define any split name (the challenge's
+    // too), so scenes are compared by train() once it has the dataroot.
+    if (const SplitProblem problem = split_roles_problem(split_roles(), names_only_resolver()); !problem.empty()) {
+      return "data." + problem.field + ": " + problem.what;
+    }
+  }
   if (raster.rows() != model.input_rows || raster.cols() != model.input_cols) {
     return "model.input_rows/input_cols = " + std::to_string(model.input_rows) + " x " +
            std::to_string(model.input_cols) + ": must equal the raster's size " + std::to_string(raster.rows()) +
            " x " + std::to_string(raster.cols()) + " ((ahead + behind) / resolution x (left + right) / resolution)";
   }
   return "";
+}
+
+SplitRoles TrainConfig::split_roles() const {
+  SplitRoles roles;
+  roles.train = train_split;
+  roles.select = selection_split();
+  roles.eval = select_split.empty() ? std::string() : val_split;  // without select_split, val_split selects
+  roles.allow_selection_on_eval = allow_selection_on_eval_split;
+  roles.select_field = select_split.empty() ? "val_split" : "select_split";
+  return roles;
 }
 
 void read_train_fields(ObjectReader& top, TrainConfig& c) {
@@ -90,6 +107,9 @@ void read_train_fields(ObjectReader& top, TrainConfig& c) {
     data->string("version", c.version);
     data->string("train_split", c.train_split);
     data->string("val_split", c.val_split);
+    data->string("select_split", c.select_split);
+    data->boolean("allow_selection_on_eval_split", c.allow_selection_on_eval_split);
+    read_derived_splits(*data, c.splits);
     data->integer("max_train_samples", c.max_train_samples);
     data->integer("max_val_samples", c.max_val_samples);
     data->finish();
@@ -142,6 +162,9 @@ json to_json(const TrainConfig& c) {
             {"version", c.version},
             {"train_split", c.train_split},
             {"val_split", c.val_split},
+            {"select_split", c.select_split},
+            {"allow_selection_on_eval_split", c.allow_selection_on_eval_split},
+            {"splits", to_json(c.splits)},
             {"max_train_samples", c.max_train_samples},
             {"max_val_samples", c.max_val_samples}}},
           {"raster",

@@ -14,6 +14,7 @@
 #include "covernet/config/json_reader.hpp"
 #include "covernet/config/kinds.hpp"
 #include "covernet/config/model_config.hpp"
+#include "covernet/config/splits.hpp"
 #include "covernet/raster/raster_options.hpp"
 
 namespace covernet::config {
@@ -23,7 +24,14 @@ struct TrainConfig {
   // data
   std::filesystem::path dataroot;
   std::string version = "v1.0-trainval";
-  std::string train_split = "train", val_split = "val";
+  // train_split: fitted on. select_split: picks best.pt (the lowest minADE_5 of an
+  // epoch); when empty, val_split does, as it always did. val_split with a select_split:
+  // the evaluation split it is kept apart from (config/splits.hpp), which training never
+  // looks at; "" for none.
+  std::string train_split = "train", val_split = "val", select_split;
+  bool allow_selection_on_eval_split = false;
+  DerivedSplits splits;  // "splits": splits defined from the dataroot's (config/splits.hpp)
+  // max_val_samples caps the selection split's samples (the split validated each epoch).
   std::size_t max_train_samples = 0, max_val_samples = 0;  // 0: all
   raster::RasterOptions raster;
   // optimisation
@@ -42,6 +50,12 @@ struct TrainConfig {
   // Everything: validate_optimisation(), the model's and the raster's rules, and the
   // model's input size equal to the raster's.
   std::string validate() const;
+
+  // The split best.pt is picked on: select_split, else val_split ("" : none, best.pt is
+  // the lowest train loss).
+  const std::string& selection_split() const { return select_split.empty() ? val_split : select_split; }
+  // The split roles (config/splits.hpp) as the data block gives them.
+  SplitRoles split_roles() const;
 };
 
 // The fields of `reader`'s object laid over `config`: absent keys keep its values, so a

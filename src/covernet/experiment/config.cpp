@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "covernet/config/json_reader.hpp"
 #include "covernet/core/error.hpp"
@@ -16,8 +17,42 @@ using nlohmann::json;
 
 namespace {
 
-constexpr const char* kDataOwned[] = {"dataroot", "version", "train_split", "val_split"};
+constexpr const char* kDataOwned[] = {"dataroot",   "version", "train_split", "val_split",
+                                      "select_split", "allow_selection_on_eval_split", "splits"};
 constexpr const char* kModelOwned[] = {"kind", "trajectory_set", "num_modes", "dynamic_anchors"};
+
+// select_split: as given; else train_val where the fitted split is train (the synthetic
+// world and the challenge hold train_val out of train); else val_split when the config
+// allows selecting on it; else refused, saying how to fix it.
+void read_select_split(ObjectReader& r, DataConfig& d) {
+  if (r.has("select_split")) {
+    r.string("select_split", d.select_split);
+    if (d.select_split.empty()) r.fail("select_split", "must not be empty");
+    return;
+  }
+  r.get("select_split");
+  if (d.train_split == "train") {
+    d.select_split = "train_val";
+  } else if (d.allow_selection_on_eval_split) {
+    d.select_split = d.val_split;
+  } else {
+    r.fail("select_split", "is required: the split the best epoch is picked on, held out of train_split '" +
+                               d.train_split + "' and apart from val_split '" + d.val_split +
+                               "' (define one in data.splits, docs/experiment.md), or set "
+                               "allow_selection_on_eval_split to true to select on val_split");
+  }
+}
+
+// The roles' overlaps, as far as they are known now: for nuScenes, the challenge's scene
+// lists (and splits derived from them, whose scenes are checked here too); the data
+// stage checks again against the dataroot's own lists.
+void check_split_roles(ObjectReader& r, const DataConfig& d) {
+  const config::SplitRoles roles = d.split_roles();
+  const config::SceneResolver resolve = d.source == DataSource::kNuScenes ? config::official_scene_resolver(d.splits)
+                                                                         : config::names_only_resolver();
+  if (const config::SplitProblem p = config::split_roles_problem(roles, resolve); !p.empty()) r.fail(p.field, p.what);
+  for (const config::DerivedSplit& s : d.splits) resolve(s.name);  // a derived split's unknown scene
+}
 
 DataConfig parse_data(ObjectReader& r) {
   DataConfig d;
@@ -30,7 +65,11 @@ DataConfig parse_data(ObjectReader& r) {
     d.seed = static_cast<std::uint64_t>(seed);
     r.number("val_fraction", d.val_fraction, 0.0, /*min_exclusive=*/true);
     if (d.val_fraction >= 1.0) r.fail("val_fraction", format_number(d.val_fraction) + " must be < 1");
-    if (d.scenes < 2) r.fail("scenes", std::to_string(d.scenes) + ": a train and a val scene need >= 2");
+    r.number("select_fraction", d.select_fraction, 0.0, /*min_exclusive=*/true);
+    if (d.select_fraction >= 1.0) r.fail("select_fraction", format_number(d.select_fraction) + " must be < 1");
+    if (d.scenes < 3) {
+      r.fail("scenes", std::to_string(d.scenes) + ": a train, a train_val (selection) and a val scene need >= 3");
+    }
     d.version = "v1.0-synth";
     r.string("version", d.version);
   } else {
@@ -38,11 +77,15 @@ DataConfig parse_data(ObjectReader& r) {
     r.require("version", "a string, e.g. v1.0-mini");
     r.string("version", d.version);
   }
+  config::read_derived_splits(r, d.splits);
   r.string("train_split", d.train_split);
   r.string("val_split", d.val_split);
+  r.boolean("allow_selection_on_eval_split", d.allow_selection_on_eval_split);
+  read_select_split(r, d);
   if (d.train_split.empty()) r.fail("train_split", "must not be empty");
   if (d.val_split.empty()) r.fail("val_split", "must not be empty");
   safe_file_stem(d.version, "data.version", r.where());
+  check_split_roles(r, d);
   r.finish();
   return d;
 }
@@ -125,13 +168,25 @@ void refuse_owned_fields(const ObjectReader& r, const json& block, const std::st
   }
 }
 
-// The training section: config::TrainConfig fields laid over its defaults.
-config::TrainConfig parse_training_defaults(ObjectReader& top) {
+// "seeds" of a training block: distinct seeds, at least one, not next to "seed" (which
+// would say a different thing).
+void read_seeds(ObjectReader& r, std::vector<std::uint64_t>& out) {
+  if (!r.has("seeds")) return;
+  if (r.has("seed")) r.fail("seeds", "give one of \"seed\" (one run) and \"seeds\" (one run per seed)");
+  std::vector<int> seeds;
+  r.integers("seeds", seeds, 0, std::numeric_limits<int>::max());
+  if (seeds.empty()) r.fail("seeds", "must list at least one seed");
+  out.assign(seeds.begin(), seeds.end());
+}
+
+// The training section: config::TrainConfig fields laid over its defaults, and its seeds.
+config::TrainConfig parse_training_defaults(ObjectReader& top, std::vector<std::uint64_t>& seeds) {
   config::TrainConfig t;
   if (const json* block = top.get("training")) {
     if (!block->is_object()) top.fail("training", "expected a JSON object, got " + io::json_excerpt(*block));
     refuse_owned_fields(top, *block, "training", "is set per model entry (kind, set, num_modes)");
     ObjectReader r(*block, top.where(), top.path_of("training"));
+    read_seeds(r, seeds);
     config::read_train_fields(r, t);
     r.finish();
   }
@@ -150,12 +205,16 @@ bool gives_input_size(const json* block) {
 void read_learned_training(ObjectReader& r, ModelEntry& m, const ExperimentConfig& c, const SetSpec* spec,
                            const json* defaults_block) {
   m.training = c.training;
+  m.seeds = c.training_seeds;
   const json* training = r.get("training");
   const json* model = r.get("model");
   if (training) {
     if (!training->is_object()) r.fail("training", "expected a JSON object, got " + io::json_excerpt(*training));
     refuse_owned_fields(r, *training, "training", "is set by the experiment from the entry's kind/set/num_modes");
     ObjectReader t(*training, r.where(), r.path_of("training"));
+    // The entry's own "seeds" or "seed" replaces the section's seeds.
+    if (t.has("seed")) m.seeds.clear();
+    read_seeds(t, m.seeds);
     config::read_train_fields(t, m.training);
     t.finish();
   }
@@ -185,7 +244,10 @@ void read_learned_training(ObjectReader& r, ModelEntry& m, const ExperimentConfi
   m.training.dataroot = c.data.dataroot;
   m.training.version = c.data.version;
   m.training.train_split = c.data.train_split;
+  m.training.select_split = c.data.select_split;
   m.training.val_split = c.data.val_split;
+  m.training.allow_selection_on_eval_split = c.data.allow_selection_on_eval_split;
+  m.training.splits = c.data.splits;
   if (const std::string problem = m.training.validate(); !problem.empty()) {
     r.fail("", "'" + m.name + "': training (the training section with this entry's training and model): " + problem);
   }
@@ -234,6 +296,15 @@ ModelEntry parse_model(ObjectReader& r, const ExperimentConfig& c, const std::ve
 
 }  // namespace
 
+config::SplitRoles DataConfig::split_roles() const {
+  config::SplitRoles roles;
+  roles.train = train_split;
+  roles.select = select_split;
+  roles.eval = val_split;
+  roles.allow_selection_on_eval = allow_selection_on_eval_split;
+  return roles;
+}
+
 const ModelEntry* ExperimentConfig::find_model(const std::string& model_name) const {
   for (const ModelEntry& m : models) {
     if (m.name == model_name) return &m;
@@ -278,7 +349,7 @@ ExperimentConfig parse_experiment_config(const json& j, const std::string& where
   if (auto data = top.object("data")) c.data = parse_data(*data);
   if (auto sets = top.object("sets")) c.sets = parse_sets(*sets);
   const json* defaults_block = j.contains("training") ? &j["training"] : nullptr;
-  c.training = parse_training_defaults(top);
+  c.training = parse_training_defaults(top, c.training_seeds);
   if (auto evaluation = top.object("evaluation")) c.evaluation = parse_evaluation(*evaluation);
   const json* models = top.get("models");
   if (!models || !models->is_array() || models->empty()) top.fail("models", "is required: a non-empty array of models");
@@ -303,11 +374,15 @@ json to_json(const DataConfig& d) {
   json j = {{"source", std::string(config::name(d.source))},
             {"version", d.version},
             {"train_split", d.train_split},
-            {"val_split", d.val_split}};
+            {"select_split", d.select_split},
+            {"val_split", d.val_split},
+            {"allow_selection_on_eval_split", d.allow_selection_on_eval_split},
+            {"splits", config::to_json(d.splits)}};
   if (d.source == DataSource::kSynth) {
     j["scenes"] = d.scenes;
     j["seed"] = d.seed;
     j["val_fraction"] = d.val_fraction;
+    j["select_fraction"] = d.select_fraction;
   } else {
     j["dataroot"] = d.dataroot.string();
   }
@@ -317,7 +392,10 @@ json to_json(const DataConfig& d) {
 json to_json(const ModelEntry& m) {
   json j = {{"name", m.name}, {"kind", std::string(config::name(m.kind))}, {"set", m.set},
             {"num_modes", m.num_modes}, {"label", m.label}};
-  if (m.learned()) j["training"] = config::to_json(m.training);
+  if (m.learned()) {
+    j["training"] = config::to_json(m.training);
+    if (!m.seeds.empty()) j["seeds"] = m.seeds;  // absent for one run: the hashes of such runs stay
+  }
   return j;
 }
 
@@ -352,6 +430,7 @@ json to_json(const ExperimentConfig& c) {
   evaluation["example_models"] = c.evaluation.example_models;
   return {{"source", c.source},           {"name", c.name},     {"data", to_json(c.data)},
           {"sets", to_json(c.sets)},      {"models", models},   {"training", config::to_json(c.training)},
+          {"training_seeds", c.training_seeds},
           {"evaluation", evaluation}};
 }
 

@@ -8,11 +8,14 @@
 //   {"name": "demo",
 //    "data": {"source": "synth", "scenes": 24, "seed": 0}
 //         or {"source": "nuscenes", "dataroot": "...", "version": "v1.0-mini",
-//             "train_split": "mini_train", "val_split": "mini_val"},
+//             "splits": {"mini_select": {"from": "mini_train", "scenes": [...]},
+//                        "mini_fit": {"from": "mini_train", "except_scenes": [...]}},
+//             "train_split": "mini_fit", "select_split": "mini_select", "val_split": "mini_val"},
 //    "sets": {"fixed_epsilons_m": [2, 4, 8], "fixed_sizes": [16, 64],
 //             "dynamic_epsilons_m": [3], "dynamic_sizes": [16, 64], "hybrid_epsilons_m": [4],
 //             "curve_epsilons_m": [1, 2, 3, 4, 5, 8], ...},
-//    "training": { defaults of every learned model: train::TrainConfig's JSON },
+//    "training": { defaults of every learned model: train::TrainConfig's JSON, and
+//                  "seeds": [0, 1, 2] for one run per seed instead of one "seed" },
 //    "models": [{"name": "covernet_fixed_eps4", "kind": "covernet", "set": "fixed_eps4",
 //                "model": {...}, "training": {...}}, ...],
 //    "evaluation": {"max_samples": 0, "hit_k_max": 15, ...}}
@@ -31,6 +34,7 @@
 #include <nlohmann/json.hpp>
 
 #include "covernet/config/kinds.hpp"
+#include "covernet/config/splits.hpp"
 #include "covernet/config/train_config.hpp"
 
 namespace covernet::experiment {
@@ -45,10 +49,18 @@ struct DataConfig {
   int scenes = 24;
   std::uint64_t seed = 0;
   double val_fraction = 0.2;
+  double select_fraction = 0.2;  // of the scenes not val: the world's train_val split
   // nuscenes: an existing dataroot (overridable on the command line).
   std::filesystem::path dataroot;
   std::string version;  // default: "v1.0-synth" (synth), required for nuscenes
-  std::string train_split = "train", val_split = "val";
+  // The split roles (config/splits.hpp): fitted on, best epoch picked on, reported.
+  // select_split defaults to train_val where train_split is train (the challenge's and
+  // the synthetic world's held-out part of train); otherwise it must be given.
+  std::string train_split = "train", select_split = "train_val", val_split = "val";
+  bool allow_selection_on_eval_split = false;
+  config::DerivedSplits splits;  // "splits": splits defined from the dataroot's
+
+  config::SplitRoles split_roles() const;  // the three splits, for config/splits.hpp's checks
 };
 
 // A set the study reads rather than builds: the published epsilon_{2,4,8}.pkl, any .npy
@@ -86,6 +98,9 @@ struct ModelEntry {
   // relative to RUN_DIR (sets/<set>.npy | .json), and data the study's, until the train
   // stage makes them absolute (Experiment::train_config).
   config::TrainConfig training;
+  // Learned models: one training run per seed (training.seeds), each evaluated, the table
+  // showing their mean and spread; empty: one run with training.seed.
+  std::vector<std::uint64_t> seeds;
 
   bool learned() const { return config::learned_kind(kind).has_value(); }
   std::string display_name() const { return label.empty() ? name : label; }
@@ -108,6 +123,7 @@ struct ExperimentConfig {
   // The "training" section: defaults of every learned model (its "model" part without kind,
   // set or modes), as config::TrainConfig.
   config::TrainConfig training;
+  std::vector<std::uint64_t> training_seeds;  // the training section's "seeds" (empty: none)
   std::vector<ModelEntry> models;
   EvaluationConfig evaluation;
   std::string source;  // the file it was read from (messages)

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
+#include <span>
 #include <stdexcept>
 
 #include "covernet/core/error.hpp"
@@ -17,6 +19,7 @@
 #include "covernet/data/nuscenes/split.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
 #include "covernet/data/nuscenes/split_samples.hpp"
+#include "covernet/eval/bootstrap.hpp"
 #include "covernet/eval/run_predictor.hpp"
 #include "covernet/experiment/learned.hpp"
 #include "covernet/experiment/report.hpp"
@@ -55,7 +58,7 @@ namespace {
 // Where the data of the study live once the data stage has run.
 struct DataInfo {
   fs::path dataroot;  // absolute
-  std::string version, train_split, val_split;
+  std::string version, train_split, select_split, val_split;
 };
 
 // The version of each stage's algorithm, part of its hashed inputs: raise one whenever
@@ -64,12 +67,14 @@ struct DataInfo {
 //   set 2: coverage at epsilon compares in float32 (trajset::coverage_at), as the cover.
 //   set 3: hybrid sets by the joint greedy (the smallest of it, profiles-first and fixed).
 //   curve 2: the joint hybrid's sizes too.
+//   report 4: names the fitted, the selection and the evaluation split.
+//   eval 2: rows carry a bootstrap interval over agents per metric (ci95), per_agent.json.
 struct StageAlgorithm {
   const char* family;
   int version;
 };
 constexpr StageAlgorithm kStageAlgorithms[] = {{"data", 1}, {"futures", 1}, {"set", 3},   {"curve", 2},
-                                               {"train", 1}, {"eval", 1},    {"report", 3}};
+                                               {"train", 1}, {"eval", 2},    {"report", 4}};
 
 // `inputs` with the version of the stage family's algorithm.
 json versioned(json inputs, std::string_view family) {
@@ -91,6 +96,123 @@ void maybe_fail(const ExperimentTestHooks& hooks, const std::string& stage) {
 // The agent-frame futures of a split and each one's speed (RUN_DIR/sets/<split>_*.npy).
 struct Futures;
 
+// One training run of a model: its seed of training.seeds, or none (one run with
+// training.seed; physics baselines).
+using Run = std::optional<std::uint64_t>;
+
+std::vector<Run> runs_of(const ModelEntry& m) {
+  if (!m.learned() || m.seeds.empty()) return {std::nullopt};
+  return std::vector<Run>(m.seeds.begin(), m.seeds.end());
+}
+bool per_seed(const ModelEntry& m) { return m.learned() && !m.seeds.empty(); }
+// What a run adds to its stage names and folders: "" or "/seed<S>".
+std::string run_suffix(const Run& run) { return run ? "/seed" + std::to_string(*run) : std::string(); }
+
+// The table's metrics, keyed as a row names them.
+std::vector<std::string> metric_keys(double hit_distance_m) {
+  return {"minADE_1", "minADE_5", "minADE_10", "minADE_15", "FDE", "HitRate_5_" + format_number(hit_distance_m) + "m",
+          "MissRate_5_2m", "OffRoadRate"};
+}
+
+// Each agent's value of every metric (the rows of the devkit's containers before their
+// mean): {"tokens": [...], "<metric>": [...]} in the predictions' order; OffRoadRate only
+// with drivable areas.
+json per_agent_metrics(const eval::PredictorScore& score, std::span<const data::AgentSample> samples,
+                       const eval::ScoreOptions& so, const eval::DrivableAreaLookup& areas, const std::string& d) {
+  const eval::GroundTruthByToken truth = eval::ground_truth_of(samples, so.evaluation.timesteps);
+  const auto& k_to_report = so.evaluation.k_to_report;
+  const std::size_t k5 = std::find(k_to_report.begin(), k_to_report.end(), 5) - k_to_report.begin();
+  json tokens = json::array(), ade1 = json::array(), ade5 = json::array(), ade10 = json::array(),
+       ade15 = json::array(), fde = json::array(), hit = json::array(), miss = json::array(), off = json::array();
+  for (const predict::Prediction& p : score.predictions) {
+    const eval::GroundTruth& gt = truth.at(p.token());
+    const eval::PredictionMetrics r = eval::evaluate_prediction(p, gt, so.evaluation, areas ? areas(gt.map_name) : nullptr);
+    tokens.push_back(p.token());
+    ade1.push_back(r.paper_min_ade_k.at(0));
+    ade5.push_back(r.paper_min_ade_k.at(1));
+    ade10.push_back(r.paper_min_ade_k.at(2));
+    ade15.push_back(r.paper_min_ade_k.at(3));
+    fde.push_back(r.paper_fde_1);
+    hit.push_back(r.paper_hit);
+    miss.push_back(r.miss_rate_k.at(k5));
+    if (r.off_road_rate) off.push_back(*r.off_road_rate);
+  }
+  json out = {{"tokens", tokens}, {"minADE_1", ade1}, {"minADE_5", ade5}, {"minADE_10", ade10}, {"minADE_15", ade15},
+              {"FDE", fde},       {"HitRate_5_" + d + "m", hit}, {"MissRate_5_2m", miss}};
+  if (off.size() == tokens.size() && !off.empty()) out["OffRoadRate"] = off;
+  return out;
+}
+
+// The 95 % percentile bootstrap interval over agents of each metric's mean (2000
+// resamples, seed 0: the same interval on every rerun); metrics without values are left out.
+json intervals_of(const json& per_agent, const std::vector<std::string>& keys) {
+  json out = json::object();
+  for (const std::string& key : keys) {
+    if (!per_agent.contains(key)) continue;
+    const auto values = per_agent.at(key).get<std::vector<double>>();
+    if (values.empty()) continue;
+    const eval::Interval i = eval::bootstrap_mean_interval(values);
+    out[key] = {i.low, i.high};
+  }
+  return out;
+}
+
+// Per agent, each metric's mean over the runs (which evaluate the same agents).
+json mean_per_agent(const std::vector<json>& runs, const std::vector<std::string>& keys, const std::string& stage) {
+  json out = {{"tokens", runs.at(0).at("tokens")}};
+  for (const json& r : runs) {
+    if (r.at("tokens") != out.at("tokens")) {
+      throw std::logic_error("experiment: " + stage + ": the runs of one model evaluated different agents");
+    }
+  }
+  for (const std::string& key : keys) {
+    if (!runs.at(0).contains(key)) continue;
+    std::vector<double> sum(runs.at(0).at(key).size(), 0.0);
+    for (const json& r : runs) {
+      const auto values = r.at(key).get<std::vector<double>>();
+      for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += values.at(i);
+    }
+    for (double& v : sum) v /= static_cast<double>(runs.size());
+    out[key] = sum;
+  }
+  return out;
+}
+
+// The row of a model over its runs' rows: metric means (null when a run has none), their
+// standard deviations, hit_rate_by_k averaged, the first run's predictions for Fig. 4.
+json seeds_row(const std::vector<json>& rows, const std::vector<std::string>& keys) {
+  json row = rows.at(0);
+  json stds = json::object(), runs = json::array(), seeds = json::array();
+  for (const std::string& key : keys) {
+    std::vector<double> values;
+    for (const json& r : rows) {
+      if (r.at(key).is_number()) values.push_back(r.at(key).get<double>());
+    }
+    if (values.size() != rows.size()) {
+      row[key] = nullptr;
+      continue;
+    }
+    const eval::MeanStd ms = eval::mean_and_std(values);
+    row[key] = ms.mean;
+    stds[key] = ms.std;
+  }
+  std::vector<double> hits(rows.at(0).at("hit_rate_by_k").size(), 0.0);
+  for (const json& r : rows) {
+    const auto h = r.at("hit_rate_by_k").get<std::vector<double>>();
+    for (std::size_t k = 0; k < hits.size(); ++k) hits[k] += h.at(k) / static_cast<double>(rows.size());
+    json run = r;
+    run.erase("hit_rate_by_k");
+    seeds.push_back(r.at("seed"));
+    runs.push_back(run);
+  }
+  row.erase("seed");
+  row["hit_rate_by_k"] = hits;
+  row["std"] = stds;
+  row["seeds"] = seeds;
+  row["runs"] = runs;
+  return row;
+}
+
 class Experiment {
  public:
   Experiment(const ExperimentConfig& config, const ExperimentOptions& options, const ExperimentTestHooks& hooks)
@@ -106,6 +228,7 @@ class Experiment {
   const fs::path& run_dir() const { return runner_.run_dir(); }
   void select_models();
   void stage_data();
+  void check_split_roles() const;
   void stage_futures();
   void stage_sets();
   std::vector<double> build_fixed_set(const SetSpec& spec, const Futures& train, const Futures& val, json& summary);
@@ -113,8 +236,9 @@ class Experiment {
   std::vector<double> build_dynamic_set(const SetSpec& spec, const Futures& train, const Futures& val,
                                         json& summary);
   void stage_curve();
-  void stage_train(const ModelEntry& m);
-  void stage_eval(const ModelEntry& m);
+  void stage_train(const ModelEntry& m, const Run& run);
+  void stage_eval(const ModelEntry& m, const Run& run);
+  void stage_seeds_summary(const ModelEntry& m);
   void stage_report();
 
   const ns::Tables& tables() {
@@ -130,11 +254,12 @@ class Experiment {
     tables();
     return *helper_;
   }
-  config::TrainConfig train_config(const ModelEntry& m) const;
-  json train_inputs(const ModelEntry& m) const;
-  json eval_inputs(const ModelEntry& m) const;
+  config::TrainConfig train_config(const ModelEntry& m, const Run& run) const;
+  json train_inputs(const ModelEntry& m, const Run& run) const;
+  json eval_inputs(const ModelEntry& m, const Run& run) const;
+  json model_eval_inputs(const ModelEntry& m) const;  // the stage eval/<m> whose row is the model's
   std::size_t modes_of(const ModelEntry& m) const;
-  std::unique_ptr<predict::Predictor> predictor_of(const ModelEntry& m);
+  std::unique_ptr<predict::Predictor> predictor_of(const ModelEntry& m, const Run& run);
 
   const ExperimentConfig& config_;
   const ExperimentOptions& options_;
@@ -177,6 +302,7 @@ void Experiment::stage_data() {
   const DataConfig& d = config_.data;
   data_.version = d.version;
   data_.train_split = d.train_split;
+  data_.select_split = d.select_split;
   data_.val_split = d.val_split;
   json inputs = versioned(to_json(d), "data");
   if (d.source == DataSource::kSynth) {
@@ -188,6 +314,7 @@ void Experiment::stage_data() {
       s.scenes = d.scenes;
       s.seed = d.seed;
       s.val_fraction = d.val_fraction;
+      s.select_fraction = d.select_fraction;
       s.show_progress = options_.show_progress;
       s.overview_png = run_dir() / "data" / "world_scene0.png";
       if (const std::string p = s.validate(); !p.empty()) throw InputError(located(config_.source, "data: " + p));
@@ -198,8 +325,10 @@ void Experiment::stage_data() {
                           {{"dataroot", "data/world"},
                            {"scenes", sum.scenes},
                            {"train_scenes", sum.train_scenes},
+                           {"select_scenes", sum.select_scenes},
                            {"val_scenes", sum.val_scenes},
                            {"train_samples", sum.train_samples},
+                           {"select_samples", sum.select_samples},
                            {"val_samples", sum.val_samples},
                            {"annotations", sum.annotations}}};
     });
@@ -216,17 +345,35 @@ void Experiment::stage_data() {
     data_.dataroot = fs::absolute(root);
     inputs["dataroot"] = data_.dataroot.string();
     const auto& r = runner_.run("data", inputs, "", [&](bool) {
-      const auto train = ns::load_prediction_split(data_.dataroot, d.train_split);
-      const auto val = ns::load_prediction_split(data_.dataroot, d.val_split);
+      const auto train = ns::load_prediction_split(data_.dataroot, d.train_split, d.splits);
+      const auto select = ns::load_prediction_split(data_.dataroot, d.select_split, d.splits);
+      const auto val = ns::load_prediction_split(data_.dataroot, d.val_split, d.splits);
       maybe_fail(hooks_, "data");
       return StageOutcome{{},
                           {{"dataroot", data_.dataroot.string()},
                            {"train_samples", train.tokens.size()},
+                           {"select_samples", select.tokens.size()},
                            {"val_samples", val.tokens.size()},
                            {"train_scenes", train.scenes.size()},
+                           {"select_scenes", select.scenes.size()},
                            {"val_scenes", val.scenes.size()}}};
     });
     data_hash_ = r.hash;
+  }
+  // Again on every run, stage done or not: the dataroot's own lists (a splits.json, a
+  // --dataroot override) may differ from what the config was checked against.
+  check_split_roles();
+}
+
+// The split roles against the dataroot's scene lists (config/splits.hpp): the fitted, the
+// selection and the evaluation split must not share scenes (selection and evaluation
+// may when the config allows it).
+void Experiment::check_split_roles() const {
+  const DataConfig& d = config_.data;
+  const config::SplitProblem p =
+      config::split_roles_problem(d.split_roles(), config::dataroot_scene_resolver(data_.dataroot, d.splits));
+  if (!p.empty()) {
+    throw InputError(located(config_.source, "data." + p.field + ": " + p.what + " (in " + data_.dataroot.string() + ")"));
   }
 }
 
@@ -237,7 +384,7 @@ void Experiment::stage_futures() {
     json summary = json::object();
     for (const auto& [split, prefix] : {std::pair{data_.train_split, std::string("train")},
                                         std::pair{data_.val_split, std::string("val")}}) {
-      const auto tokens = ns::load_prediction_split(data_.dataroot, split).tokens;
+      const auto tokens = ns::load_prediction_split(data_.dataroot, split, config_.data.splits).tokens;
       ns::FutureSetOptions fo;
       fo.show_progress = options_.show_progress;
       const ns::SplitFutures f = ns::collect_futures(helper(), tokens, fo);
@@ -475,11 +622,13 @@ std::size_t Experiment::modes_of(const ModelEntry& m) const {
 // The training config of a learned model: the entry's (typed and validated when the
 // config loaded) with what only the run knows: the dataroot (a --dataroot override, the
 // synthetic world's folder), the set's absolute path and, for MultiPath, the set's size.
-config::TrainConfig Experiment::train_config(const ModelEntry& m) const {
+config::TrainConfig Experiment::train_config(const ModelEntry& m, const Run& run) const {
   config::TrainConfig c = m.training;
+  if (run) c.seed = *run;
   c.dataroot = data_.dataroot;
   c.version = data_.version;
   c.train_split = data_.train_split;
+  c.select_split = data_.select_split;
   c.val_split = data_.val_split;
   if (!m.set.empty()) {
     const StageResult* set = sets_.at(m.set);
@@ -491,8 +640,8 @@ config::TrainConfig Experiment::train_config(const ModelEntry& m) const {
 
 // Hashed without the absolute paths (a moved RUN_DIR still resumes): the set's and the
 // data's stage hashes stand for them.
-json Experiment::train_inputs(const ModelEntry& m) const {
-  json hashed = config::to_json(train_config(m));
+json Experiment::train_inputs(const ModelEntry& m, const Run& run) const {
+  json hashed = config::to_json(train_config(m, run));
   hashed["data"].erase("dataroot");
   hashed["model"].erase("trajectory_set");
   return versioned(
@@ -500,51 +649,63 @@ json Experiment::train_inputs(const ModelEntry& m) const {
       "train");
 }
 
-json Experiment::eval_inputs(const ModelEntry& m) const {
-  json inputs = {{"data", data_hash_}, {"model", to_json(m)}, {"evaluation", to_json(config_.evaluation)}};
-  if (m.learned()) inputs["train"] = json_hash(train_inputs(m));
+json Experiment::eval_inputs(const ModelEntry& m, const Run& run) const {
+  json model = to_json(m);
+  model.erase("seeds");  // a run's evaluation depends on its own seed (below), not the others'
+  json inputs = {{"data", data_hash_}, {"model", model}, {"evaluation", to_json(config_.evaluation)}};
+  if (m.learned()) inputs["train"] = json_hash(train_inputs(m, run));
+  if (run) inputs["seed"] = *run;
   return versioned(inputs, "eval");
 }
 
-void Experiment::stage_train(const ModelEntry& m) {
-  const std::string stage = "train/" + m.name;
-  const config::TrainConfig tc = train_config(m);
-  const json inputs = train_inputs(m);
-  const std::string work = "models/" + m.name + "/train";
+json Experiment::model_eval_inputs(const ModelEntry& m) const {
+  if (!per_seed(m)) return eval_inputs(m, std::nullopt);
+  json runs = json::array();
+  for (const Run& run : runs_of(m)) runs.push_back(json_hash(eval_inputs(m, run)));
+  return versioned({{"runs", runs}, {"seeds", m.seeds}, {"label", m.display_name()}}, "eval");
+}
+
+void Experiment::stage_train(const ModelEntry& m, const Run& run) {
+  const std::string stage = "train/" + m.name + run_suffix(run);
+  const config::TrainConfig tc = train_config(m, run);
+  const json inputs = train_inputs(m, run);
+  const std::string dir = "models/" + m.name + run_suffix(run);
+  const std::string work = dir + "/train";
   runner_.run(stage, inputs, work, [&](bool resume) {
     if (const std::string problem = tc.validate(); !problem.empty()) {
       throw InputError(located(config_.source, "model '" + m.name + "': " + problem));
     }
     if (!runner_.follower()) {
-      io::write_text_atomic(run_dir() / "models" / m.name / "train_config.json", config::to_json(tc).dump(2) + "\n");
+      io::write_text_atomic(run_dir() / dir / "train_config.json", config::to_json(tc).dump(2) + "\n");
     }
     maybe_fail(hooks_, stage);
     const TrainOutcome t = train_learned_model(tc, run_dir() / work, resume, options_.show_progress, options_.distributed);
     const fs::path best = fs::relative(fs::absolute(t.best_checkpoint), run_dir());
-    return StageOutcome{{best.string(), "models/" + m.name + "/train_config.json"},
+    return StageOutcome{{best.string(), dir + "/train_config.json"},
                         {{"checkpoint", best.string()},
                          {"epochs_done", t.epochs_done},
                          {"best_val_min_ade_5", t.best_val_min_ade_5}}};
   }, /*collective=*/true);
 }
 
-std::unique_ptr<predict::Predictor> Experiment::predictor_of(const ModelEntry& m) {
+std::unique_ptr<predict::Predictor> Experiment::predictor_of(const ModelEntry& m, const Run& run) {
   if (!m.learned()) return predict::make_physics_predictor(std::string(config::name(m.kind)));
-  const auto& t = runner_.results().at("train/" + m.name);
+  const auto& t = runner_.results().at("train/" + m.name + run_suffix(run));
   return load_learned_predictor(run_dir() / t.outcome.summary.at("checkpoint").get<std::string>(), tables(),
                                 config_.evaluation.top_modes);
 }
 
-void Experiment::stage_eval(const ModelEntry& m) {
-  const std::string stage = "eval/" + m.name;
+void Experiment::stage_eval(const ModelEntry& m, const Run& run) {
+  const std::string stage = "eval/" + m.name + run_suffix(run);
   const EvaluationConfig& ev = config_.evaluation;
-  const json inputs = eval_inputs(m);
-  const std::string dir = "models/" + m.name;
+  const json inputs = eval_inputs(m, run);
+  const std::string dir = "models/" + m.name + run_suffix(run);
   runner_.run(stage, inputs, "", [&](bool) {
     fs::create_directories(run_dir() / dir);
-    const std::unique_ptr<predict::Predictor> predictor = predictor_of(m);
+    const std::unique_ptr<predict::Predictor> predictor = predictor_of(m, run);
     const auto tokens =
-        even_spread(ns::load_prediction_split(data_.dataroot, data_.val_split).tokens, ev.max_samples);
+        even_spread(ns::load_prediction_split(data_.dataroot, data_.val_split, config_.data.splits).tokens,
+                    ev.max_samples);
     // The agents with a full 6 s ground truth (the challenge's splits have only those).
     const ns::SplitSamples agents = ns::samples_with_full_future(helper(), tokens, 12);
     const std::size_t skipped = agents.short_future;
@@ -587,8 +748,34 @@ void Experiment::stage_eval(const ModelEntry& m) {
                 {"hit_rate_by_k", hits},
                 {"predictions", dir + "/predictions.json"},
                 {"skipped_short", skipped}};
+    if (run) row["seed"] = *run;
+    const json agents_json = per_agent_metrics(score, agents.samples, so, ev.off_road ? areas.lookup() : nullptr, d);
+    row["ci95"] = intervals_of(agents_json, metric_keys(ev.hit_distance_m));
+    io::write_text_atomic(run_dir() / dir / "per_agent.json", agents_json.dump() + "\n");
     io::write_text_atomic(run_dir() / dir / "row.json", row.dump(2) + "\n");
-    return StageOutcome{{dir + "/predictions.json", dir + "/METRICS.json", dir + "/row.json"}, {{"row", row}}};
+    return StageOutcome{{dir + "/predictions.json", dir + "/METRICS.json", dir + "/row.json", dir + "/per_agent.json"},
+                        {{"row", row}}};
+  });
+}
+
+// The model's row over its seeds: each metric's mean over the runs, its sample standard
+// deviation ("std") and a bootstrap interval over agents of the per-agent values averaged
+// over the runs ("ci95"); every run's row under "runs" (results.json keeps them all).
+void Experiment::stage_seeds_summary(const ModelEntry& m) {
+  const std::string stage = "eval/" + m.name;
+  const std::string dir = "models/" + m.name;
+  runner_.run(stage, model_eval_inputs(m), "", [&](bool) {
+    std::vector<json> rows, agents;
+    for (const Run& run : runs_of(m)) {
+      rows.push_back(runner_.results().at(stage + run_suffix(run)).outcome.summary.at("row"));
+      agents.push_back(json::parse(io::read_file(run_dir() / dir / ("seed" + std::to_string(*run)) / "per_agent.json")));
+    }
+    const std::vector<std::string> keys = metric_keys(config_.evaluation.hit_distance_m);
+    json row = seeds_row(rows, keys);
+    row["ci95"] = intervals_of(mean_per_agent(agents, keys, stage), keys);
+    fs::create_directories(run_dir() / dir);
+    io::write_text_atomic(run_dir() / dir / "row.json", row.dump(2) + "\n");
+    return StageOutcome{{dir + "/row.json"}, {{"row", row}}};
   });
 }
 
@@ -652,16 +839,20 @@ ExperimentResult Experiment::run() {
   stage_sets();
   stage_curve();
   for (const ModelEntry* m : selected_) {
-    if (m->learned()) stage_train(*m);
+    if (!m->learned()) continue;
+    for (const Run& run : runs_of(*m)) stage_train(*m, run);
   }
   ExperimentResult result;
   json stages = json::object();
   if (rank_ == 0) {
-    for (const ModelEntry* m : selected_) stage_eval(*m);
+    for (const ModelEntry* m : selected_) {
+      for (const Run& run : runs_of(*m)) stage_eval(*m, run);
+      if (per_seed(*m)) stage_seeds_summary(*m);
+    }
     // Models not selected this time but evaluated before under the same inputs count too.
     for (const ModelEntry& m : config_.models) {
       if (std::find(selected_.begin(), selected_.end(), &m) != selected_.end()) continue;
-      if (auto done = runner_.complete("eval/" + m.name, json_hash(eval_inputs(m)))) {
+      if (auto done = runner_.complete("eval/" + m.name, json_hash(model_eval_inputs(m)))) {
         previous_evals_[m.name] = std::move(*done);
       }
     }

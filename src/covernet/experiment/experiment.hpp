@@ -2,16 +2,21 @@
 // The paper's whole study as one resumable job (`covernet experiment`). Stages, in order
 // (each recorded in RUN_DIR/stages/, stage.hpp; skipped on a rerun when complete):
 //   data            the synthetic world written as a nuScenes dataroot into
-//                   RUN_DIR/data/world, or a check of an existing dataroot
+//                   RUN_DIR/data/world, or a check of an existing dataroot; either
+//                   way the train, select and val splits must not share scenes
 //   futures         agent-frame futures and states of the train and val splits
 //                   (RUN_DIR/sets/{train,val}_{futures,states}.npy)
 //   set/<name>      each trajectory set (fixed / dynamic / hybrid, config.hpp names them)
 //                   and its coverage of the val futures
 //   curve           set size for 100% coverage versus epsilon, fixed and hybrid (Fig. 5)
 //   train/<model>   each learned model trained into RUN_DIR/models/<model>/train
-//                   (train::train, resumed from its checkpoints after an interruption)
+//                   (train::train, resumed from its checkpoints after an interruption),
+//                   its best epoch picked on the select split; with training.seeds one
+//                   train/<model>/seed<S> per seed into models/<model>/seed<S>/train
 //   eval/<model>    predictions on the val split (submission JSON), the devkit's and the
-//                   paper's metrics, HitRate_{k,d} for k = 1 .. hit_k_max
+//                   paper's metrics, HitRate_{k,d} for k = 1 .. hit_k_max, bootstrap
+//                   intervals over agents; per seed eval/<model>/seed<S>, then
+//                   eval/<model> their mean and standard deviation
 //   report          results.md, results.json, figures/*.png, index.html
 // The learned stages exist only in a build with libtorch (built_with_training()); a config
 // that selects a learned model in a build without it fails before any work, saying so.

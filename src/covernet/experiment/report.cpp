@@ -39,15 +39,28 @@ std::vector<Column> table_columns(double hit_distance_m) {
 
 namespace {
 
+// A number as the table shows it: rates with 3 decimals, the rest with 2.
+std::string format_metric(const std::string& key, double x) {
+  char text[32];
+  const bool rate = key.rfind("HitRate", 0) == 0 || key.rfind("MissRate", 0) == 0 || key == "OffRoadRate";
+  std::snprintf(text, sizeof text, rate ? "%.3f" : "%.2f", x);
+  return text;
+}
+
 std::string cell(const json& row, const std::string& key) {
   const json& v = row.contains(key) ? row.at(key) : json(nullptr);
   if (v.is_null()) return "–";
   if (v.is_string()) return v.get<std::string>();
   if (v.is_number_integer() || v.is_number_unsigned()) return std::to_string(v.get<long long>());
-  const double x = v.get<double>();
-  char text[32];
-  const bool rate = key.rfind("HitRate", 0) == 0 || key.rfind("MissRate", 0) == 0 || key == "OffRoadRate";
-  std::snprintf(text, sizeof text, rate ? "%.3f" : "%.2f", x);
+  std::string text = format_metric(key, v.get<double>());
+  // Over seeds: the mean ± the runs' standard deviation; over agents: the bootstrap interval.
+  if (row.contains("std") && row.at("std").contains(key)) {
+    text += " ± " + format_metric(key, row.at("std").at(key).get<double>());
+  }
+  if (row.contains("ci95") && row.at("ci95").contains(key)) {
+    const json& ci = row.at("ci95").at(key);
+    text += " [" + format_metric(key, ci.at(0).get<double>()) + ", " + format_metric(key, ci.at(1).get<double>()) + "]";
+  }
   return text;
 }
 
@@ -327,6 +340,24 @@ std::vector<std::pair<std::string, std::string>> write_set_pictures(const Report
   return out;
 }
 
+// Which split fitted, which selected and which evaluated, in words, so that a reader of
+// the table knows the numbers were not picked on the data they report (or that they
+// were, when the config allowed it).
+std::string selection_sentence(const DataConfig& d) {
+  std::string text = "models fitted on the " + d.train_split + " split, their best epoch selected on the " +
+                     d.select_split + " split";
+  if (d.select_split == d.val_split) text += " (the evaluation split itself: allow_selection_on_eval_split)";
+  return text;
+}
+
+json split_roles_json(const DataConfig& d) {
+  return {{"train", d.train_split},
+          {"select", d.select_split},
+          {"eval", d.val_split},
+          {"allow_selection_on_eval_split", d.allow_selection_on_eval_split},
+          {"derived", config::to_json(d.splits)}};
+}
+
 }  // namespace
 
 std::string sets_markdown(const std::vector<json>& sets, const std::vector<double>& coverage_epsilons_m) {
@@ -438,10 +469,12 @@ std::vector<std::string> write_report(const ReportInput& in) {
   std::ostringstream md;
   md << "# " << config.name << ": results\n\n"
      << "Config `" << config.source << "`; " << in.rows.size() << " model(s) evaluated on the "
-     << config.data.val_split << " split (" << covernet::config::name(config.data.source) << " data). Metrics as in the paper (§4.4): "
+     << config.data.val_split << " split (" << covernet::config::name(config.data.source) << " data); "
+     << selection_sentence(config.data) << ". Metrics as in the paper (§4.4): "
      << "minADE_k over the k most probable modes, FDE of the most probable mode, HitRate_{5," << format_number(d)
      << "m} (some top-5 mode within " << format_number(d) << " m at every point), plus the devkit's MissRateTopK_2 at "
-     << "k = 5 and OffRoadRate.\n\n"
+     << "k = 5 and OffRoadRate. [a, b]: the 95 % bootstrap interval over agents of the mean; "
+     << "a ± s: the mean and standard deviation over training seeds (training.seeds).\n\n"
      << table << "\n";
   for (const auto& [model, why] : in.pending) md << "- " << model << ": " << why << "\n";
   md << "\n## Trajectory sets\n\n" << sets_table << "\n## Figures\n\n";
@@ -461,9 +494,10 @@ std::vector<std::string> write_report(const ReportInput& in) {
   json figs = json::array();
   for (const auto& [file, caption] : figure_list) figs.push_back({{"file", file}, {"caption", caption}});
   for (const auto& [file, caption] : set_pictures) figs.push_back({{"file", file}, {"caption", caption}});
-  const json results = {{"name", config.name}, {"config", config.source}, {"columns", columns},
-                        {"rows", in.rows},     {"pending", pending},      {"sets", in.sets},
-                        {"curve", in.curve},   {"data", in.data},         {"figures", figs}};
+  const json results = {{"name", config.name}, {"config", config.source}, {"splits", split_roles_json(config.data)},
+                        {"columns", columns},  {"rows", in.rows},         {"pending", pending},
+                        {"sets", in.sets},     {"curve", in.curve},       {"data", in.data},
+                        {"figures", figs}};
   io::write_text_atomic(in.run_dir / "results.json", results.dump(2) + "\n");
   written.push_back("results.json");
 
@@ -477,7 +511,8 @@ std::vector<std::string> write_report(const ReportInput& in) {
           ".plots{display:flex;flex-wrap:wrap;gap:16px}.plots figure{width:560px;margin:0}</style></head><body>\n";
   html << "<h1>" << html_escape(config.name) << ": CoverNet study</h1>\n<p>Config <code>" << html_escape(config.source)
        << "</code>, evaluation on the <b>" << html_escape(config.data.val_split) << "</b> split of the "
-       << html_escape(std::string(covernet::config::name(config.data.source))) << " data. Table 1 columns of the paper plus the devkit's MissRate and "
+       << html_escape(std::string(covernet::config::name(config.data.source))) << " data; "
+       << html_escape(selection_sentence(config.data)) << ". Table 1 columns of the paper plus the devkit's MissRate and "
        << "OffRoadRate. Also as <a href=\"results.md\">results.md</a> and <a href=\"results.json\">results.json</a>.</p>\n";
   html << "<h2>Table 1</h2>\n<table><tr>";
   for (const Column& c : table_columns(d)) html << "<th>" << html_escape(c.title) << "</th>";

@@ -46,7 +46,9 @@ std::vector<std::string> write_report(const ReportInput& input);
 
 // results.md's table (GitHub markdown), for tests and the README. Cells: strings as they
 // are, integers in full, rates (HitRate*, MissRate*, OffRoadRate) with 3 decimals, other
-// numbers with 2, a missing or null value as "–".
+// numbers with 2, a missing or null value as "–"; a number followed by " ± <std>" when the
+// row has "std" for it (a model trained once per seed) and " [<low>, <high>]" when it has
+// "ci95" (the bootstrap interval over agents).
 std::string markdown_table(const std::vector<nlohmann::json>& rows, double hit_distance_m);
 
 // results.md's trajectory-set table: one row per set summary (name, kind, epsilon_m as

@@ -1,5 +1,6 @@
 #include "covernet/synth/dataroot.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <chrono>
@@ -121,6 +122,24 @@ bool is_val_scene(int index, int scenes, double val_fraction) {
   return bucket(index + 1) > bucket(index);
 }
 
+std::vector<SceneSplit> scene_splits(int scenes, double val_fraction, double select_fraction) {
+  std::vector<SceneSplit> out(static_cast<std::size_t>(std::max(scenes, 0)), SceneSplit::kTrain);
+  int others = 0;
+  for (int i = 0; i < scenes; ++i) {
+    if (is_val_scene(i, scenes, val_fraction)) {
+      out[static_cast<std::size_t>(i)] = SceneSplit::kVal;
+    } else {
+      ++others;
+    }
+  }
+  int j = 0;  // index among the scenes that are not val
+  for (int i = 0; i < scenes; ++i) {
+    if (out[static_cast<std::size_t>(i)] == SceneSplit::kVal) continue;
+    if (is_val_scene(j++, others, select_fraction)) out[static_cast<std::size_t>(i)] = SceneSplit::kSelect;
+  }
+  return out;
+}
+
 std::uint64_t map_seed(std::uint64_t seed, int index) { return derive_seed(seed, 1, static_cast<std::uint64_t>(index)); }
 std::uint64_t scene_seed(std::uint64_t seed, int index) { return derive_seed(seed, 2, static_cast<std::uint64_t>(index)); }
 
@@ -142,6 +161,9 @@ std::string SynthOptions::validate() const {
   if (scenes < 1 || scenes > 100000) return "scenes = " + std::to_string(scenes) + " must be in [1, 100000]";
   if (maps < 1 || maps > 64) return "maps = " + std::to_string(maps) + " must be in [1, 64]";
   if (!(val_fraction >= 0.0 && val_fraction <= 1.0)) return "val_fraction = " + std::to_string(val_fraction) + " must be in [0, 1]";
+  if (!(select_fraction >= 0.0 && select_fraction < 1.0)) {
+    return "select_fraction = " + std::to_string(select_fraction) + " must be in [0, 1)";
+  }
   if (!(mask_resolution_m_per_px >= 0.05 && mask_resolution_m_per_px <= 10.0))
     return "mask_resolution_m_per_px = " + std::to_string(mask_resolution_m_per_px) + " must be in [0.05, 10]";
   if (std::string p = map.validate(); !p.empty()) return "map." + p;
@@ -192,7 +214,9 @@ SynthSummary generate_dataroot(const SynthOptions& o) {
                sample_data = ordered_json::array(), ego_pose = ordered_json::array(),
                calibrated = ordered_json::array(), instance = ordered_json::array();
   ordered_json prediction = ordered_json::object();
-  ordered_json split_train = ordered_json::array(), split_val = ordered_json::array();
+  ordered_json split_train = ordered_json::array(), split_val = ordered_json::array(),
+               split_select = ordered_json::array();
+  const std::vector<SceneSplit> splits = scene_splits(o.scenes, o.val_fraction, o.select_fraction);
   std::uint64_t sample_index = 0, annotation_index = 0, instance_index = 0;
 
   Progress progress("synth scenes", static_cast<std::uint64_t>(o.scenes), o.show_progress);
@@ -269,10 +293,23 @@ SynthSummary generate_dataroot(const SynthOptions& o) {
         }
         annotation_index += n;
       }
-      const bool val = is_val_scene(s, o.scenes, o.val_fraction);
-      (val ? split_val : split_train).push_back(name);
-      (val ? summary.val_samples : summary.train_samples) += tokens.size();
-      (val ? summary.val_scenes : summary.train_scenes) += 1;
+      switch (splits[static_cast<std::size_t>(s)]) {
+        case SceneSplit::kVal:
+          split_val.push_back(name);
+          summary.val_samples += tokens.size();
+          summary.val_scenes += 1;
+          break;
+        case SceneSplit::kSelect:
+          split_select.push_back(name);
+          summary.select_samples += tokens.size();
+          summary.select_scenes += 1;
+          break;
+        case SceneSplit::kTrain:
+          split_train.push_back(name);
+          summary.train_samples += tokens.size();
+          summary.train_scenes += 1;
+          break;
+      }
       summary.prediction_samples += tokens.size();
       prediction[name] = std::move(tokens);
       sample_index += n;
@@ -303,7 +340,10 @@ SynthSummary generate_dataroot(const SynthOptions& o) {
   write_json(tables / "ego_pose.json", ego_pose);
   write_json(tables / "instance.json", instance);
   write_json(o.out / "maps" / "prediction" / "prediction_scenes.json", prediction);
-  write_json(o.out / "maps" / "prediction" / "splits.json", ordered_json{{"train", split_train}, {"val", split_val}});
+  ordered_json split_file = {{"train", split_train}};
+  if (o.select_fraction > 0.0) split_file["train_val"] = split_select;  // absent: the file as before
+  split_file["val"] = split_val;
+  write_json(o.out / "maps" / "prediction" / "splits.json", split_file);
 
   summary.samples = sample_index;
   summary.annotations = annotation_index;

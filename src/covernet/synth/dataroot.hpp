@@ -6,7 +6,9 @@
 //   DIR/maps/<map token>.png                drivable-area masks (0.1 m/px, optional)
 //   DIR/maps/expansion/<map name>.json      map expansion v1.3
 //   DIR/maps/prediction/prediction_scenes.json   {scene name: ["<instance>_<sample>"]}
-//   DIR/maps/prediction/splits.json         {"train": [scene names], "val": [...]}
+//   DIR/maps/prediction/splits.json         {"train": [scene names], "val": [...]}, and
+//                                           "train_val" (held out of train for model
+//                                           selection) when select_fraction > 0
 // Same options (seed included) -> byte-identical files. See docs/synth.md.
 
 #include <cstdint>
@@ -26,6 +28,9 @@ struct SynthOptions {
   std::uint64_t seed = 0;
   int maps = 4;                        // scene i drives on map i % maps
   double val_fraction = 0.2;           // every 1/val_fraction-th scene is "val"
+  // Every 1/select_fraction-th of the other scenes is "train_val", the split a model is
+  // selected on (0: none, and splits.json has train and val only, as before).
+  double select_fraction = 0.0;
   MapOptions map;
   TrafficOptions traffic;
   bool write_map_masks = true;
@@ -39,8 +44,8 @@ struct SynthOptions {
 struct SynthSummary {
   int scenes = 0, maps = 0;
   std::uint64_t samples = 0, annotations = 0, instances = 0;
-  std::uint64_t prediction_samples = 0, train_samples = 0, val_samples = 0;
-  int train_scenes = 0, val_scenes = 0;
+  std::uint64_t prediction_samples = 0, train_samples = 0, val_samples = 0, select_samples = 0;
+  int train_scenes = 0, val_scenes = 0, select_scenes = 0;
   double seconds = 0.0;
   std::vector<std::filesystem::path> overviews;
 };
@@ -59,6 +64,11 @@ std::string scene_name(int index);
 std::string map_name(int index);
 // Whether scene `index` is a validation scene.
 bool is_val_scene(int index, int scenes, double val_fraction);
+// The split of each of `scenes` scenes: val by is_val_scene; of the others (in order),
+// train_val by is_val_scene over them with select_fraction; train the rest. Disjoint by
+// construction.
+enum class SceneSplit { kTrain, kSelect, kVal };
+std::vector<SceneSplit> scene_splits(int scenes, double val_fraction, double select_fraction);
 
 // Derived seeds of map i and scene i.
 std::uint64_t map_seed(std::uint64_t seed, int index);

@@ -13,6 +13,15 @@ namespace covernet::train {
 
 namespace {
 
+// The split roles against the dataroot's scene lists, before any work: the fitted and
+// the selection split must not share scenes (config/splits.hpp).
+void check_split_roles(const TrainConfig& config) {
+  if (config.selection_split().empty()) return;
+  const config::SplitProblem p =
+      config::split_roles_problem(config.split_roles(), config::dataroot_scene_resolver(config.dataroot, config.splits));
+  if (!p.empty()) throw InputError("config: data." + p.field + ": " + p.what + " (in " + config.dataroot.string() + ")");
+}
+
 RenderFn rasterizer_render(const raster::Rasterizer& rasterizer) {
   return [&rasterizer](const data::AgentSample& sample, std::span<std::uint8_t> rgb) {
     rasterizer.render_into(sample.token(), rgb);
@@ -27,11 +36,13 @@ TrainResult train(const TrainConfig& config, const std::filesystem::path& run_di
   const DistributedEnv& env = options.distributed;
   data::nuscenes::LoadOptions load_options;
   load_options.show_progress = env.is_main() && options.show_progress;
+  check_split_roles(config);
   const auto tables = data::nuscenes::Tables::load(config.dataroot, config.version, load_options);
   const int horizon = config.model.horizon_points;
   TrainInputs inputs;
   {
-    SplitSamples train_split = load_split_samples(tables, config.train_split, horizon, config.max_train_samples);
+    SplitSamples train_split =
+        load_split_samples(tables, config.train_split, horizon, config.max_train_samples, config.splits);
     inputs.train_samples = std::move(train_split.samples);
     if (env.is_main()) {
       std::cerr << "covernet train: " << inputs.train_samples.size() << " training samples of split '"
@@ -39,12 +50,14 @@ TrainResult train(const TrainConfig& config, const std::filesystem::path& run_di
                 << " tokens left out: future shorter than " << horizon << " points)\n";
     }
   }
-  if (!config.val_split.empty()) {
-    SplitSamples val_split = load_split_samples(tables, config.val_split, horizon, config.max_val_samples);
+  // Validation (best.pt) on the selection split; an evaluation split (val_split next to
+  // a select_split) is never loaded here.
+  if (const std::string& selection = config.selection_split(); !selection.empty()) {
+    SplitSamples val_split = load_split_samples(tables, selection, horizon, config.max_val_samples, config.splits);
     inputs.val_samples = std::move(val_split.samples);
     if (env.is_main()) {
-      std::cerr << "covernet train: " << inputs.val_samples.size() << " validation samples of split '"
-                << config.val_split << "'\n";
+      std::cerr << "covernet train: " << inputs.val_samples.size() << " validation samples of split '" << selection
+                << "' (best.pt is selected on it)\n";
     }
   }
   const raster::Rasterizer rasterizer(tables, config.raster);

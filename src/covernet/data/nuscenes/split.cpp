@@ -74,30 +74,94 @@ std::vector<std::string> available_split_names(const fs::path& dataroot) {
   return names;
 }
 
+std::optional<std::vector<std::string>> official_prediction_split_scenes(const std::string& name) {
+  if (name == "mini_train") return official_split_scenes(OfficialSceneList::kMiniTrain);
+  if (name == "mini_val") return official_split_scenes(OfficialSceneList::kMiniVal);
+  if (name == "val") return official_split_scenes(OfficialSceneList::kVal);
+  // The devkit's get_prediction_challenge_split: train_val is held out of create_splits_
+  // scenes()'s train list (its first NUM_IN_TRAIN_VAL scenes) and the challenge's train
+  // is the rest, so that a model can be selected on train_val without having trained on it.
+  const auto& train = official_split_scenes(OfficialSceneList::kTrain);
+  if (name == "train") return std::vector<std::string>(train.begin() + kNumInTrainVal, train.end());
+  if (name == "train_val") return std::vector<std::string>(train.begin(), train.begin() + kNumInTrainVal);
+  return std::nullopt;
+}
+
+const DerivedSplit* find_derived_split(const DerivedSplits& derived, const std::string& name) {
+  for (const DerivedSplit& d : derived) {
+    if (d.name == name) return &d;
+  }
+  return nullptr;
+}
+
+std::vector<std::string> derive_scenes(const DerivedSplit& split, const std::vector<std::string>& base) {
+  const bool keep = !split.scenes.empty();
+  const std::vector<std::string>& named = keep ? split.scenes : split.except_scenes;
+  const char* field = keep ? "scenes" : "except_scenes";
+  for (std::size_t i = 0; i < named.size(); ++i) {
+    if (std::find(base.begin(), base.end(), named[i]) == base.end()) {
+      std::string shown;
+      for (std::size_t k = 0; k < base.size() && k < 12; ++k) shown += (k ? ", " : "") + base[k];
+      if (base.size() > 12) shown += ", ... (" + std::to_string(base.size()) + " scenes)";
+      throw InputError(split.defined_at + "." + field + "[" + std::to_string(i) + "]: '" + io::cut_for_message(named[i]) +
+                       "' is not a scene of split '" + split.from + "' (" + (shown.empty() ? "no scenes" : shown) + ")");
+    }
+  }
+  std::vector<std::string> out;
+  for (const std::string& scene : base) {
+    const bool listed = std::find(named.begin(), named.end(), scene) != named.end();
+    if (listed == keep) out.push_back(scene);
+  }
+  if (out.empty()) {
+    throw InputError(split.defined_at + ": leaves no scene of split '" + split.from + "'");
+  }
+  return out;
+}
+
 std::vector<std::string> split_scenes(const fs::path& dataroot, const std::string& name,
-                                      std::string* source) {
+                                      std::string* source, const DerivedSplits& derived) {
+  if (const DerivedSplit* d = find_derived_split(derived, name)) {
+    if (find_derived_split(derived, d->from)) {
+      throw InputError(d->defined_at + ".from: '" + d->from + "' is itself a derived split; derive from a split of the dataroot");
+    }
+    if (custom_splits(dataroot).contains(name)) {
+      throw InputError(d->defined_at + ": '" + name + "' is also a split of " +
+                       (prediction_dir(dataroot) / "splits.json").string() + "; give the derived split another name");
+    }
+    std::string base_source;
+    const std::vector<std::string> base = split_scenes(dataroot, d->from, &base_source);
+    if (source) *source = d->defined_at + " (from " + d->from + ", " + base_source + ")";
+    return derive_scenes(*d, base);
+  }
   const json custom = custom_splits(dataroot);
   if (custom.contains(name)) {
     if (source) *source = (prediction_dir(dataroot) / "splits.json").string();
     return custom.at(name).get<std::vector<std::string>>();
   }
   if (source) *source = "official";
-  if (name == "mini_train") return official_split_scenes(OfficialSceneList::kMiniTrain);
-  if (name == "mini_val") return official_split_scenes(OfficialSceneList::kMiniVal);
-  if (name == "val") return official_split_scenes(OfficialSceneList::kVal);
-  const auto& train = official_split_scenes(OfficialSceneList::kTrain);
-  if (name == "train") return {train.begin() + kNumInTrainVal, train.end()};
-  if (name == "train_val") return {train.begin(), train.begin() + kNumInTrainVal};
+  if (auto official = official_prediction_split_scenes(name)) return *std::move(official);
   std::string known;
   for (const std::string& n : available_split_names(dataroot)) known += (known.empty() ? "" : ", ") + n;
+  for (const DerivedSplit& d : derived) known += ", " + d.name;
   throw InputError("split '" + name + "' is unknown: this dataroot offers " + known +
                    " (a dataroot may define more in maps/prediction/splits.json)");
 }
 
-PredictionSplit load_prediction_split(const fs::path& dataroot, const std::string& name) {
+std::vector<std::string> shared_scenes(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  std::vector<std::string> sorted_b = b;
+  std::sort(sorted_b.begin(), sorted_b.end());
+  std::vector<std::string> out;
+  for (const std::string& scene : a) {
+    if (std::binary_search(sorted_b.begin(), sorted_b.end(), scene)) out.push_back(scene);
+  }
+  return out;
+}
+
+PredictionSplit load_prediction_split(const fs::path& dataroot, const std::string& name,
+                                      const DerivedSplits& derived) {
   PredictionSplit split;
   split.name = name;
-  split.scenes = split_scenes(dataroot, name, &split.source);
+  split.scenes = split_scenes(dataroot, name, &split.source, derived);
   const fs::path path = prediction_dir(dataroot) / "prediction_scenes.json";
   const json table = parse_json_file(path);
   if (!table.is_object()) {

@@ -34,8 +34,8 @@ SplitSamples samples_with_full_future(const PredictHelper& helper, std::span<con
 }
 
 SplitSamples load_split_samples(const Tables& tables, const std::string& split, int horizon_points,
-                                std::size_t max_samples) {
-  const PredictionSplit s = load_prediction_split(tables.dataroot(), split);
+                                std::size_t max_samples, const DerivedSplits& derived) {
+  const PredictionSplit s = load_prediction_split(tables.dataroot(), split, derived);
   const PredictHelper helper(tables);
   SplitSamples out = samples_with_full_future(helper, s.tokens, horizon_points);
   // An even spread over the split, not its first samples (split files list tokens scene

@@ -11,6 +11,7 @@
 
 #include "covernet/data/agent_sample.hpp"
 #include "covernet/data/nuscenes/predict_helper.hpp"
+#include "covernet/data/nuscenes/split.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
 
 namespace covernet::data::nuscenes {
@@ -28,8 +29,9 @@ SplitSamples samples_with_full_future(const PredictHelper& helper, std::span<con
 
 // The samples of split `split` with a full future, in split order; with max_samples > 0
 // and more eligible samples than that, an even spread of max_samples of them (eligible
-// sample floor(i*n/max) for i = 0..max-1, core/even_spread.hpp).
+// sample floor(i*n/max) for i = 0..max-1, core/even_spread.hpp). `derived`: the splits a
+// config defines (split.hpp), looked up first.
 SplitSamples load_split_samples(const Tables& tables, const std::string& split, int horizon_points,
-                                std::size_t max_samples);
+                                std::size_t max_samples, const DerivedSplits& derived = {});
 
 }  // namespace covernet::data::nuscenes
