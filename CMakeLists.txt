@@ -69,3 +69,31 @@ endif()
 if(COVERNET_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The Python package (python/, docs/python.md): `import covernet` for Debian's interpreter.
+# Python is pinned to /usr/bin/python3 so that another python3 on PATH (without Debian's
+# numpy) is not picked. On by default when pybind11 (pybind11-dev) and that interpreter's
+# development files are found, except in sanitizer builds (an instrumented extension does
+# not load into an uninstrumented interpreter).
+set(COVERNET_PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The interpreter the Python package is built for")
+set(Python3_EXECUTABLE ${COVERNET_PYTHON_EXECUTABLE})
+find_package(Python3 COMPONENTS Interpreter Development QUIET)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND AND NOT COVERNET_SANITIZE)
+  option(COVERNET_BUILD_PYTHON "Build the Python package (python/)" ON)
+else()
+  option(COVERNET_BUILD_PYTHON "Build the Python package (python/)" OFF)
+  if(COVERNET_SANITIZE AND NOT COVERNET_BUILD_PYTHON)
+    message(STATUS "covernet: sanitizer build: the Python package is left out")
+  elseif(NOT COVERNET_BUILD_PYTHON)
+    message(STATUS "covernet: pybind11 or the development files of ${COVERNET_PYTHON_EXECUTABLE} not found: the Python package is left out")
+  endif()
+endif()
+if(COVERNET_BUILD_PYTHON)
+  if(NOT (Python3_FOUND AND pybind11_FOUND))
+    message(FATAL_ERROR "COVERNET_BUILD_PYTHON=ON needs pybind11 (pybind11-dev) and the development files of ${COVERNET_PYTHON_EXECUTABLE} (python3-dev)")
+  endif()
+  add_subdirectory(python)
+endif()

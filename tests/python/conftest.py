@@ -1,0 +1,61 @@
+"""Fixtures of the covernet Python tests: the built CLI (COVERNET_CLI, set by CTest) and
+inputs it wrote, so that the package's results can be compared with the CLI's."""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+
+class Cli:
+    def __init__(self, binary: str) -> None:
+        self.binary = binary
+
+    def run(self, *args: str) -> dict:
+        """Runs `covernet args...`; returns the summary JSON of its last stdout line."""
+        done = subprocess.run([self.binary, *args], capture_output=True, text=True)
+        if done.returncode != 0:
+            raise AssertionError(f"covernet {' '.join(args)} exited {done.returncode}: {done.stderr}")
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    def error(self, *args: str) -> str:
+        """Runs a command that must fail with bad input (exit 1); returns its stderr."""
+        done = subprocess.run([self.binary, *args], capture_output=True, text=True)
+        assert done.returncode == 1, (done.returncode, done.stdout, done.stderr)
+        return done.stderr
+
+
+@pytest.fixture(scope="session")
+def cli() -> Cli:
+    binary = os.environ.get("COVERNET_CLI")
+    if not binary or not Path(binary).is_file():
+        pytest.skip("COVERNET_CLI (the built covernet binary) is not set: CLI comparisons skipped")
+    return Cli(binary)
+
+
+@pytest.fixture(scope="session")
+def data(cli: Cli, tmp_path_factory) -> Path:
+    """Futures and states from `covernet trajset sample`, and the sets the CLI builds from
+    them: fixed (set.npy), dynamic, hybrid and speed-conditioned (JSON)."""
+    d = tmp_path_factory.mktemp("cli")
+    cli.run("trajset", "sample", "--count", "400", "--seed", "7", "--out", str(d / "futures.npy"),
+            "--states-out", str(d / "states.npy"))
+    cli.run("trajset", "sample", "--count", "300", "--seed", "8", "--out", str(d / "held_out.npy"),
+            "--states-out", str(d / "held_out_states.npy"))
+    cli.run("trajset", "fixed", "--candidates", str(d / "futures.npy"), "--epsilon", "2",
+            "--out", str(d / "set.npy"), "--quiet")
+    grid = "lat=-2:2:0.5,lon=-2:2:0.5"
+    common = ["--candidates", str(d / "futures.npy"), "--states", str(d / "states.npy"), "--grid", grid, "--quiet"]
+    cli.run("trajset", "dynamic", "--epsilon", "3", "--out", str(d / "dynamic.json"), *common)
+    cli.run("trajset", "hybrid", "--epsilon", "3", "--out", str(d / "hybrid.json"), *common)
+    cli.run("trajset", "speed", "--epsilon", "3", "--edges", "4,8", "--min-candidates", "20",
+            "--out", str(d / "speed.json"), *common)
+    return d
+
+
+@pytest.fixture(scope="session")
+def futures(data: Path) -> np.ndarray:
+    return np.load(data / "futures.npy")
