@@ -11,8 +11,11 @@
 #include "covernet/core/error.hpp"
 #include "covernet/experiment/report.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "covernet/io/npy.hpp"
 #include "covernet/predict/submission.hpp"
+#include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
+#include "covernet/trajset/speed_conditioned_set.hpp"
 #include "tiny_config.hpp"
 
 namespace covernet::experiment {
@@ -199,12 +202,31 @@ TEST_F(ExperimentRun, SetFilesJoinTheStudyNextToTheSetsItBuilds) {
   const fs::path mine = testing::temp_dir("experiment_user_sets");
   fs::copy_file(d / "sets" / "fixed_eps8.npy", mine / "mine.npy");
   fs::copy_file(d / "sets" / "hybrid_eps4.json", mine / "mine.json");
+  // A speed-conditioned set of the study's train futures (trajset speed), two bins.
+  auto futures_of = [&](const std::string& prefix) {
+    const io::NpyArray<float> states = io::read_npy_f32(d / "sets" / (prefix + "_states.npy"));
+    trajset::TrajectorySet futures = trajset::read_trajectory_set(d / "sets" / (prefix + "_futures.npy"));
+    std::vector<float> speeds = trajset::speeds_from_states(states.values, futures.size(), prefix);
+    return std::pair{std::move(futures), std::move(speeds)};
+  };
+  const auto [train_futures, train_speeds] = futures_of("train");
+  trajset::SpeedConditionedOptions so;
+  so.edges_mps = {5.0};
+  so.min_candidates = 1;
+  so.epsilon_m = 4.0;
+  so.show_progress = false;
+  const trajset::SpeedConditionedSet speed_set =
+      trajset::build_speed_conditioned_set(train_futures, train_speeds, {}, so);
+  ASSERT_EQ(speed_set.bins.size(), 2u);
+  trajset::write_speed_conditioned_set(mine / "speed.json", speed_set);
   json j = testing::tiny_experiment_config(built_with_training());
   j["sets"]["files"] = {{{"name", "user_fixed"}, {"path", (mine / "mine.npy").string()}},
-                        {{"name", "user_hybrid"}, {"path", (mine / "mine.json").string()}}};
+                        {{"name", "user_hybrid"}, {"path", (mine / "mine.json").string()}},
+                        {{"name", "user_speed"}, {"path", (mine / "speed.json").string()}}};
   const json summary = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
-  // Only the two file sets and the report are new work.
-  EXPECT_EQ(stages_that(summary, "ran"), (std::set<std::string>{"set/user_fixed", "set/user_hybrid", "report"}));
+  // Only the file sets and the report are new work.
+  EXPECT_EQ(stages_that(summary, "ran"),
+            (std::set<std::string>{"set/user_fixed", "set/user_hybrid", "set/user_speed", "report"}));
   auto record = [&](const std::string& stage) {
     return json::parse(io::read_file(d / "stages" / (stage + ".done.json"))).at("summary");
   };
@@ -218,6 +240,23 @@ TEST_F(ExperimentRun, SetFilesJoinTheStudyNextToTheSetsItBuilds) {
   EXPECT_EQ(user_hybrid.at("k"), built_hybrid.at("k"));
   EXPECT_EQ(user_hybrid.at("val_coverage"), built_hybrid.at("val_coverage"));
   EXPECT_NE(io::read_file(d / "results.md").find("| user_hybrid | hybrid |"), std::string::npos);
+  // The speed-conditioned set: K is its largest bin, and each val agent is measured
+  // against its own speed's bin, as coverage_of_speed_conditioned_set does.
+  const json user_speed = record("set.user_speed");
+  EXPECT_EQ(user_speed.at("kind"), "speed_conditioned");
+  EXPECT_EQ(user_speed.at("k"), speed_set.max_size());
+  EXPECT_EQ(user_speed.at("bins"), 2);
+  const auto [val_futures, val_speeds] = futures_of("val");
+  const std::vector<double> at = tiny().sets.coverage_epsilons_m;
+  const trajset::StateCoverage expected =
+      trajset::coverage_of_speed_conditioned_set(speed_set, val_futures, val_speeds, at, trajset::Metric::kMax, false);
+  EXPECT_DOUBLE_EQ(user_speed.at("elements_per_agent_mean").get<double>(), expected.mean_elements);
+  ASSERT_EQ(user_speed.at("val_coverage").size(), at.size());
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    EXPECT_DOUBLE_EQ(user_speed.at("val_coverage")[i].at("covered").get<double>(), expected.covered[i]);
+  }
+  EXPECT_NE(io::read_file(d / "results.md").find("| user_speed | speed_conditioned |"), std::string::npos);
+  EXPECT_TRUE(fs::exists(d / "sets" / "user_speed.json"));
   // A name used twice, or a file that is not a set, is refused naming the field.
   j["sets"]["files"] = {{{"name", "fixed_eps8"}, {"path", (mine / "mine.npy").string()}}};
   try {

@@ -98,9 +98,9 @@ TEST(SpeedConditionedSet, ValidateNamesTheBinAtFault) {
   EXPECT_NE(set.validate().find("one more set than edges"), std::string::npos);
 }
 
-TEST(SpeedConditionedSet, ThinBinsMergeIntoTheirLowerNeighbour) {
+TEST(SpeedConditionedSet, ThinBinsJoinTheNextFasterOne) {
   // Five candidates below 1 m/s, one in [1, 2), five at 2.5 m/s: with at least two per
-  // bin, [1, 2) merges down and the edge at 1 goes.
+  // bin, [1, 2) joins [2, inf) and the edge at 2 goes.
   std::vector<float> xy, speeds;
   for (int i = 0; i < 11; ++i) {
     const float v = i < 5 ? 0.5f : (i == 5 ? 1.5f : 2.5f);
@@ -115,11 +115,26 @@ TEST(SpeedConditionedSet, ThinBinsMergeIntoTheirLowerNeighbour) {
   options.overlap_mps = 0.0;
   options.show_progress = false;
   const SpeedConditionedSet set = build_speed_conditioned_set(candidates, speeds, {}, options);
-  EXPECT_EQ(set.edges_mps, std::vector<double>{2.0});
+  EXPECT_EQ(set.edges_mps, std::vector<double>{1.0});
   ASSERT_EQ(set.bins.size(), 2u);
-  // A first bin too thin merges upwards.
-  options.min_candidates = 6;  // [0, 2) now holds 6, [2, inf) 5: the upper one merges down
+  EXPECT_EQ(set.bins[1].size(), 2u);  // reaches 9 m (1.5 m/s) and 15 m (2.5 m/s): no shared element
+  // Six: [0, 1) is thin and joins [1, 2) (six together); [2, inf) is a thin remainder
+  // and joins them: one bin.
+  options.min_candidates = 6;
   EXPECT_TRUE(build_speed_conditioned_set(candidates, speeds, {}, options).edges_mps.empty());
+  // A thin run in the middle does not all fall into one bin: 10 at 0.5, then 3 each at
+  // 1.5, 2.5, 3.5, 4.5 m/s with edges 1..4 and at least 5: [0,1), [1,3), [3,inf).
+  std::vector<float> xy2, speeds2;
+  for (int i = 0; i < 22; ++i) {
+    const float v = i < 10 ? 0.5f : 1.5f + static_cast<float>((i - 10) / 3);
+    const std::vector<float> one = line(0.0f, 6.0f * v);
+    xy2.insert(xy2.end(), one.begin(), one.end());
+    speeds2.push_back(v);
+  }
+  options.edges_mps = {1.0, 2.0, 3.0, 4.0};
+  options.min_candidates = 5;
+  EXPECT_EQ(build_speed_conditioned_set(TrajectorySet(22, kT, xy2), speeds2, {}, options).edges_mps,
+            (std::vector<double>{1.0, 3.0}));
 }
 
 TEST(SpeedConditionedSet, OverlapLetsABinCoverFuturesJustAcrossItsEdge) {

@@ -509,20 +509,33 @@ std::vector<double> Experiment::import_set(const SetSpec& spec, const Futures& v
     summary["k"] = set.size();
     return trajset::nearest_elements(set, val.futures, trajset::Metric::kMax, false).distance_m;
   }
-  const trajset::DynamicSet set = trajset::read_dynamic_set(spec.source);
-  if (set.size() == 0 || set.horizon() != val.futures.horizon()) {
-    throw InputError(located(spec.source.string(), "a set of " + std::to_string(set.size()) + " elements of " +
-                                                       std::to_string(set.horizon()) + " points; the study needs " +
+  // A dynamic or hybrid set file reads as one bin; a speed-conditioned one as its bins.
+  const trajset::SpeedConditionedSet file_set = trajset::read_speed_conditioned_set(spec.source);
+  const std::size_t k = file_set.max_size();
+  if (k == 0 || file_set.horizon() != val.futures.horizon()) {
+    throw InputError(located(spec.source.string(), "a set of " + std::to_string(k) + " elements of " +
+                                                       std::to_string(file_set.horizon()) + " points; the study needs " +
                                                        std::to_string(val.futures.horizon()) + " (sets.files '" +
                                                        spec.name + "')"));
   }
-  trajset::write_dynamic_set(run_dir() / spec.file(), set);
-  summary["kind"] = set.hybrid ? "hybrid" : "dynamic";
-  summary["epsilon_m"] = set.epsilon_m;
-  summary["k"] = set.size();
-  summary["k_dynamic"] = set.profiles.size();
-  summary["k_fixed"] = set.fixed.size();
-  return trajset::nearest_in_dynamic_set(set, val.futures, val.speeds);
+  summary["epsilon_m"] = file_set.epsilon_m;
+  summary["k"] = k;
+  if (file_set.bins.size() == 1) {
+    const trajset::DynamicSet& set = file_set.bins.front();
+    trajset::write_dynamic_set(run_dir() / spec.file(), set);
+    summary["kind"] = set.hybrid ? "hybrid" : "dynamic";
+    summary["k_dynamic"] = set.profiles.size();
+    summary["k_fixed"] = set.fixed.size();
+    return trajset::nearest_in_dynamic_set(set, val.futures, val.speeds);
+  }
+  trajset::write_speed_conditioned_set(run_dir() / spec.file(), file_set);
+  const trajset::StateCoverage c = trajset::coverage_of_speed_conditioned_set(
+      file_set, val.futures, val.speeds, config_.sets.coverage_epsilons_m, trajset::Metric::kMax, false);
+  summary["kind"] = "speed_conditioned";
+  summary["bins"] = file_set.bins.size();
+  // K (the model's classes) is the largest bin; an agent gets its own bin's elements.
+  summary["elements_per_agent_mean"] = c.mean_elements;
+  return c.nearest.distance_m;
 }
 
 void Experiment::stage_sets() {

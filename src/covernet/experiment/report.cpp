@@ -315,8 +315,11 @@ std::vector<std::pair<std::string, std::string>> write_set_pictures(const Report
       viz::draw_trajectory_sets({{&set, "", std::nullopt, 1.0, 0.7, /*end_points=*/false}}, o).save_png(in.run_dir / rel);
       out.push_back({rel, o.title});
     } else {
-      const trajset::DynamicSet set = trajset::read_dynamic_set(file);
+      // Dynamic and hybrid sets read as one bin; a speed-conditioned set is drawn with the
+      // bin of each picture's speed.
+      const trajset::SpeedConditionedSet file_set = trajset::read_speed_conditioned_set(file);
       for (double v : in.config->sets.picture_speeds_mps) {
+        const trajset::DynamicSet& set = file_set.bins[file_set.bin_index(v)];
         const trajset::TrajectorySet all = set.materialise(v);
         std::vector<std::size_t> dyn(set.profiles.size()), fix(set.fixed.size());
         for (std::size_t i = 0; i < dyn.size(); ++i) dyn[i] = i;
@@ -377,6 +380,11 @@ std::string sets_markdown(const std::vector<json>& sets, const std::vector<doubl
        << s.at("k").get<std::size_t>();
     if (s.contains("k_dynamic") && s.at("kind") == "hybrid") {
       md << " (" << s.at("k_dynamic").get<std::size_t>() << " dynamic)";
+    }
+    if (s.contains("elements_per_agent_mean")) {  // speed-conditioned: K is the largest bin
+      char mean[32];
+      std::snprintf(mean, sizeof mean, "%.0f", s.at("elements_per_agent_mean").get<double>());
+      md << " (largest bin; " << mean << " per agent)";
     }
     md << " |";
     for (const json& c : s.at("val_coverage")) {

@@ -44,22 +44,25 @@ std::size_t bin_of(const std::vector<double>& edges, double v) {
   return static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(), v) - edges.begin());
 }
 
-// Drops edges until every bin's own range holds at least min_count of `speeds`: a thin
-// bin merges into its lower neighbour (removing its lower edge), the first into the upper.
-std::vector<double> merge_thin_bins(std::vector<double> edges, std::span<const float> speeds, std::size_t min_count) {
-  for (;;) {
-    std::vector<std::size_t> counts(edges.size() + 1, 0);
-    for (float v : speeds) ++counts[bin_of(edges, v)];
-    std::size_t thin = counts.size();
-    for (std::size_t b = 0; b < counts.size(); ++b) {
-      if (counts[b] < min_count) {
-        thin = b;
-        break;
-      }
+// Drops edges until every bin's own range holds at least min_count of `speeds`: sweeping
+// up from 0 m/s, a thin bin joins the next faster one until together they hold enough;
+// a thin remainder at the top joins the bin below it. (Merging each thin bin into its
+// lower neighbour instead would let one bin swallow a run of thin ones above it.)
+std::vector<double> merge_thin_bins(const std::vector<double>& edges, std::span<const float> speeds,
+                                    std::size_t min_count) {
+  std::vector<std::size_t> counts(edges.size() + 1, 0);
+  for (float v : speeds) ++counts[bin_of(edges, v)];
+  std::vector<double> kept;
+  std::size_t pending = 0;  // candidates of the bin being gathered
+  for (std::size_t b = 0; b < counts.size(); ++b) {
+    pending += counts[b];
+    if (b < edges.size() && pending >= min_count) {
+      kept.push_back(edges[b]);
+      pending = 0;
     }
-    if (thin == counts.size() || edges.empty()) return edges;
-    edges.erase(edges.begin() + static_cast<std::ptrdiff_t>(thin == 0 ? 0 : thin - 1));
   }
+  if (pending < min_count && !kept.empty()) kept.pop_back();
+  return kept;
 }
 
 // One bin's set from the candidates at `members`.

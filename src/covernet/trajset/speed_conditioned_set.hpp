@@ -78,9 +78,10 @@ struct SpeedConditionedOptions {
   // quantiles (equal counts; edges that would repeat are dropped).
   std::size_t quantile_bins = 0;
   double overlap_mps = 0.5;  // >= 0: each bin's candidates reach this far beyond it
-  // A bin whose own range holds fewer candidates than this is merged into its lower
-  // neighbour (the first bin into the upper one), so that no bin is built from a handful
-  // of futures and every agent gets a set learnt from enough of its kind. >= 1.
+  // Bins whose own range holds fewer candidates than this are merged (sweeping up from
+  // 0 m/s, a thin bin joins the next faster one; a thin top bin joins the one below), so
+  // that no bin is built from a handful of futures and every agent gets a set learnt
+  // from enough of its kind. >= 1.
   std::size_t min_candidates = 100;
   BinFamily family = BinFamily::kFixed;
   // epsilon_m, model and progress for every bin; for kHybrid also the hybrid's order and
