@@ -20,3 +20,9 @@ if(TARGET covernet_train AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/train_bench.cpp)
   target_compile_definitions(train_bench PRIVATE
     COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# OffRoadRate: the exact tiled mask against the polygon test and the devkit itself.
+add_executable(off_road_bench off_road_bench.cpp)
+target_link_libraries(off_road_bench PRIVATE covernet::eval)
+target_compile_definitions(off_road_bench PRIVATE
+  COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

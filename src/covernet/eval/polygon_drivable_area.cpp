@@ -128,9 +128,8 @@ bool PolygonDrivableArea::contains(double x_m, double y_m) const {
   return false;
 }
 
-std::unique_ptr<PolygonDrivableArea> load_polygon_drivable_area(const std::filesystem::path& dataroot,
-                                                                const std::string& map,
-                                                                std::string_view how_to_skip) {
+DrivablePolygons devkit_drivable_polygons(const std::filesystem::path& dataroot, const std::string& map,
+                                          std::string_view how_to_skip) {
   namespace ns = data::nuscenes;
   const auto expansion = ns::MapExpansion::load(dataroot, map);
   auto extent = devkit_map_extent(map);
@@ -142,13 +141,20 @@ std::unique_ptr<PolygonDrivableArea> load_polygon_drivable_area(const std::files
     }
     extent = MapExtent{width_m, height_m};
   }
-  std::vector<DrivablePolygon> polygons;
+  DrivablePolygons out{{}, *extent};
   for (const auto& e : expansion.elements(ns::MapLayer::kDrivableArea)) {
     for (std::uint32_t i : e.polygons) {
-      polygons.push_back({expansion.polygons()[i].exterior, expansion.polygons()[i].holes});
+      out.polygons.push_back({expansion.polygons()[i].exterior, expansion.polygons()[i].holes});
     }
   }
-  return std::make_unique<PolygonDrivableArea>(std::move(polygons), *extent);
+  return out;
+}
+
+std::unique_ptr<PolygonDrivableArea> load_polygon_drivable_area(const std::filesystem::path& dataroot,
+                                                                const std::string& map,
+                                                                std::string_view how_to_skip) {
+  auto [polygons, extent] = devkit_drivable_polygons(dataroot, map, how_to_skip);
+  return std::make_unique<PolygonDrivableArea>(std::move(polygons), extent);
 }
 
 }  // namespace covernet::eval

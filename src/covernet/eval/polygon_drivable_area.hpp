@@ -65,9 +65,18 @@ class PolygonDrivableArea final : public DrivableArea {
 };
 
 // The devkit's drivable area of `map` in `dataroot`: its expansion's drivable_area
-// polygons, with the extent of the four nuScenes maps or, for any other (synthetic) map,
-// its file's canvas_edge. InputError when neither gives a positive extent; the message
-// ends with `how_to_skip` (what the caller's user can do instead).
+// polygons in drawing order, with the extent of the four nuScenes maps or, for any other
+// (synthetic) map, its file's canvas_edge. InputError when neither gives a positive
+// extent; the message ends with `how_to_skip` (what the caller's user can do instead).
+struct DrivablePolygons {
+  std::vector<DrivablePolygon> polygons;
+  MapExtent extent;
+};
+DrivablePolygons devkit_drivable_polygons(const std::filesystem::path& dataroot, const std::string& map,
+                                          std::string_view how_to_skip);
+
+// PolygonDrivableArea of devkit_drivable_polygons (tiled_drivable_area.hpp has the exact
+// one that evaluation uses).
 std::unique_ptr<PolygonDrivableArea> load_polygon_drivable_area(const std::filesystem::path& dataroot,
                                                                 const std::string& map,
                                                                 std::string_view how_to_skip);

@@ -49,7 +49,7 @@ DrivableAreaCache::DrivableAreaCache(std::filesystem::path dataroot, std::string
 
 const DrivableArea* DrivableAreaCache::get(const std::string& map_name) {
   auto& slot = areas_[map_name];
-  if (!slot) slot = load_polygon_drivable_area(dataroot_, map_name, how_to_skip_);
+  if (!slot) slot = load_tiled_drivable_area(dataroot_, map_name, how_to_skip_);
   return slot.get();
 }
 

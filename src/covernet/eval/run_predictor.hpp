@@ -15,7 +15,7 @@
 
 #include "covernet/data/agent_sample.hpp"
 #include "covernet/eval/evaluate.hpp"
-#include "covernet/eval/polygon_drivable_area.hpp"
+#include "covernet/eval/tiled_drivable_area.hpp"
 #include "covernet/predict/predictor.hpp"
 
 namespace covernet::eval {
@@ -41,7 +41,7 @@ std::vector<predict::Prediction> predict_samples(const predict::Predictor& predi
 // and the map name): its first `timesteps` future points (0: all of them).
 GroundTruthByToken ground_truth_of(std::span<const data::AgentSample> samples, std::size_t timesteps);
 
-// The drivable areas of a dataroot's maps, each loaded (load_polygon_drivable_area) when
+// The drivable areas of a dataroot's maps, each loaded (load_tiled_drivable_area) when
 // first asked for and kept. `how_to_skip` ends the message of a map that cannot be loaded.
 class DrivableAreaCache {
  public:
@@ -53,7 +53,7 @@ class DrivableAreaCache {
  private:
   std::filesystem::path dataroot_;
   std::string how_to_skip_;
-  std::map<std::string, std::unique_ptr<PolygonDrivableArea>> areas_;
+  std::map<std::string, std::unique_ptr<TiledDrivableArea>> areas_;
 };
 
 struct PredictorScore {
