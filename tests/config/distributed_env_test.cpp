@@ -40,7 +40,13 @@ TEST(DistributedEnv, ReadsTorchrunsVariables) {
   EXPECT_EQ(e.world_size, 2);
   EXPECT_EQ(e.master_addr, "10.0.0.1");
   EXPECT_EQ(e.master_port, 29600);
+  EXPECT_EQ(e.local_rank, 0);  // absent: 0
   EXPECT_FALSE(e.is_main());
+  const DistributedEnv l = parse_distributed_env(
+      env({{"RANK", "3"}, {"LOCAL_RANK", "1"}, {"WORLD_SIZE", "4"}, {"MASTER_ADDR", "h"}, {"MASTER_PORT", "1"}}));
+  EXPECT_EQ(l.local_rank, 1);
+  EXPECT_EQ(error_of({{"WORLD_SIZE", "2"}, {"LOCAL_RANK", "2"}, {"MASTER_ADDR", "h"}, {"MASTER_PORT", "1"}}),
+            "environment variable LOCAL_RANK=\"2\": expected an integer in [0, 1]");
 }
 
 TEST(DistributedEnv, BadValuesNameTheVariable) {
@@ -57,6 +63,7 @@ TEST(DistributedEnv, ValidateNamesFieldValueAndRule) {
   EXPECT_EQ((DistributedEnv{2, 2, "h", 1}).validate(), "rank = 2: must be in [0, world_size - 1] = [0, 1]");
   EXPECT_EQ((DistributedEnv{0, 0, "h", 1}).validate(), "world_size = 0: must be >= 1");
   EXPECT_EQ((DistributedEnv{0, 1, "h", 0}).validate(), "master_port = 0: must be in [1, 65535]");
+  EXPECT_EQ((DistributedEnv{0, 2, "h", 1, 2}).validate(), "local_rank = 2: must be in [0, world_size - 1]");
 }
 
 }  // namespace

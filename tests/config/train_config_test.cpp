@@ -130,6 +130,44 @@ TEST(TrainConfig, ErrorsNameTheField) {
       << error_of(j);
 }
 
+// The device and speed options (issue 19): spellings, defaults, round trip, messages.
+TEST(TrainConfig, DeviceAndSpeedOptions) {
+  const TrainConfig d = parse_train_config(minimal(), "cfg.json");
+  EXPECT_EQ(d.device, "auto");
+  EXPECT_EQ(d.mixed_precision, MixedPrecision::kNone);
+  EXPECT_EQ(d.accumulation_steps, 1);
+  EXPECT_FALSE(d.channels_last);
+  EXPECT_FALSE(d.cudnn_benchmark);
+  json j = minimal();
+  j["device"] = "cuda:1";
+  j["mixed_precision"] = "bf16";
+  j["accumulation_steps"] = 4;
+  j["channels_last"] = true;
+  j["cudnn_benchmark"] = true;
+  const TrainConfig c = parse_train_config(j, "cfg.json");
+  EXPECT_EQ(c.device, "cuda:1");  // checked against the machine when training starts
+  EXPECT_EQ(c.mixed_precision, MixedPrecision::kBf16);
+  EXPECT_EQ(c.accumulation_steps, 4);
+  EXPECT_TRUE(c.channels_last && c.cudnn_benchmark);
+  EXPECT_EQ(to_json(parse_train_config(to_json(c), "written")), to_json(c));
+  j["device"] = "gpu0";
+  EXPECT_NE(error_of(j).find("cfg.json: device = 'gpu0': must be auto, cpu, cuda or cuda:N"), std::string::npos)
+      << error_of(j);
+  j["device"] = "cpu";
+  j["mixed_precision"] = "fp8";
+  EXPECT_NE(error_of(j).find("cfg.json: mixed_precision: 'fp8' is not one of none, bf16, fp16"), std::string::npos)
+      << error_of(j);
+  j["mixed_precision"] = "fp16";
+  j["accumulation_steps"] = 5;  // does not divide 64
+  EXPECT_NE(error_of(j).find("cfg.json: accumulation_steps = 5: must divide batch_size = 64"), std::string::npos)
+      << error_of(j);
+  j["accumulation_steps"] = 0;
+  EXPECT_NE(error_of(j).find("accumulation_steps = 0: must be >= 1"), std::string::npos) << error_of(j);
+  EXPECT_TRUE(valid_device_name("cuda:12"));
+  EXPECT_FALSE(valid_device_name("cuda:-1"));
+  EXPECT_FALSE(valid_device_name("cuda:1234"));
+}
+
 TEST(TrainConfig, SelectsOnSelectSplitAndKeepsItApartFromValSplit) {
   // Without select_split, val_split picks best.pt, as it always did.
   TrainConfig c = parse_train_config(minimal(), "cfg.json");

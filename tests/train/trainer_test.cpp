@@ -203,6 +203,90 @@ TEST(Trainer, RefusesToOverwriteARunAndToResumeWithAnotherConfig) {
   EXPECT_EQ(read_log(dir).size(), 2u);
 }
 
+// accumulation_steps splits each batch into equal micro-batches whose gradients add up:
+// the tiny model (no BatchNorm) then takes the same steps as with whole batches, up to
+// float rounding, for SGD and Adam.
+TEST(Trainer, GradientAccumulationEqualsOneLargeBatch) {
+  for (const std::string optimizer : {"sgd", "adam"}) {
+    SCOPED_TRACE(optimizer);
+    TrainConfig c = testing::tiny_config();
+    c.optimizer = *config::parse<config::Optimizer>(optimizer);
+    c.lr = optimizer == "adam" ? 1e-3 : 0.01;
+    c.batch_size = 8;
+    c.epochs = 2;
+    const auto inputs = tiny_inputs();
+    std::vector<torch::Tensor> whole, accumulated;
+    train_on(c, inputs, covernet::testing::temp_dir("train_accum1_" + optimizer), run(false), quiet(0, &whole));
+    TrainConfig a = c;
+    a.accumulation_steps = 4;
+    const auto dir = covernet::testing::temp_dir("train_accum4_" + optimizer);
+    train_on(a, inputs, dir, run(false), quiet(0, &accumulated));
+    ASSERT_EQ(whole.size(), accumulated.size());
+    double largest = 0.0, moved = 0.0;
+    torch::manual_seed(c.seed);  // the initial weights, as train_on draws them
+    const auto initial = model_state_tensors(*testing::make_tiny_model(c.model));
+    for (std::size_t i = 0; i < whole.size(); ++i) {
+      largest = std::max(largest, (whole[i] - accumulated[i]).abs().max().item<double>());
+      moved = std::max(moved, (whole[i] - initial[i]).abs().max().item<double>());
+    }
+    EXPECT_LT(largest, 1e-5) << "accumulated steps differ from whole batches";
+    EXPECT_GT(moved, 100 * largest);  // and the weights did move: the comparison means something
+    EXPECT_EQ(read_log(dir).back().at("device"), "cpu");
+    TrainConfig bad = c;
+    bad.accumulation_steps = 3;
+    EXPECT_NE(bad.validate().find("accumulation_steps = 3: must divide batch_size = 8"), std::string::npos);
+  }
+}
+
+// bf16 autocast on the CPU (what a GPU run uses, testable here): it trains, the loss
+// falls, and the steps are not float32's (autocast was on).
+TEST(Trainer, Bf16AutocastTrainsOnTheCpu) {
+  TrainConfig c = testing::tiny_config();
+  c.epochs = 4;
+  const auto inputs = tiny_inputs();
+  std::vector<torch::Tensor> fp32, bf16;
+  train_on(c, inputs, covernet::testing::temp_dir("train_fp32"), run(false), quiet(0, &fp32));
+  TrainConfig b = c;
+  b.mixed_precision = config::MixedPrecision::kBf16;
+  const auto dir = covernet::testing::temp_dir("train_bf16");
+  train_on(b, inputs, dir, run(false), quiet(0, &bf16));
+  const auto log = read_log(dir);
+  ASSERT_EQ(log.size(), 4u);
+  EXPECT_LT(log.back().at("train_loss").get<double>(), log.front().at("train_loss").get<double>());
+  double differ = 0.0;
+  for (std::size_t i = 0; i < fp32.size(); ++i) {
+    EXPECT_EQ(bf16[i].scalar_type(), torch::kFloat) << "weights stay float32 under autocast";
+    differ = std::max(differ, (fp32[i] - bf16[i]).abs().max().item<double>());
+  }
+  EXPECT_GT(differ, 0.0);
+  TrainConfig h = c;
+  h.mixed_precision = config::MixedPrecision::kFp16;
+  EXPECT_NE(error_of([&] { train_on(h, inputs, covernet::testing::temp_dir("train_fp16"), run(false), quiet()); })
+                .find("fp16: needs a CUDA device"),
+            std::string::npos);
+}
+
+// A run may move between devices on resume (the checkpoint loads onto the CPU, the model
+// and optimiser state then move to the device); a change of precision is refused.
+TEST(Trainer, ResumesUnderAnotherDeviceSpellingBitwiseButNotAnotherPrecision) {
+  TrainConfig c = testing::tiny_config();
+  c.device = "cpu";
+  const auto inputs = tiny_inputs();
+  std::vector<torch::Tensor> straight, resumed;
+  train_on(c, inputs, covernet::testing::temp_dir("train_dev_straight"), run(false), quiet(0, &straight));
+  const auto dir = covernet::testing::temp_dir("train_dev_resumed");
+  train_on(c, inputs, dir, run(false), quiet(5));
+  TrainConfig moved = c;
+  moved.device = "auto";
+  moved.cudnn_benchmark = true;
+  TrainConfig other = c;
+  other.mixed_precision = config::MixedPrecision::kBf16;
+  const std::string e = error_of([&] { train_on(other, inputs, dir, run(true), quiet()); });
+  EXPECT_NE(e.find("'mixed_precision'"), std::string::npos) << e;
+  train_on(moved, inputs, dir, run(true), quiet(0, &resumed));
+  if (!torch::cuda::is_available()) expect_bitwise_equal(straight, resumed);
+}
+
 TEST(Trainer, RejectsABatchLargerThanTheSplitAndABadWorldSplit) {
   const auto dir = covernet::testing::temp_dir("train_small");
   TrainConfig c = testing::tiny_config();

@@ -19,7 +19,7 @@ namespace covernet::cli {
 namespace {
 
 struct ExperimentArgs {
-  std::string config, out, dataroot, only;
+  std::string config, out, dataroot, only, device;  // device: overrides every learned model's
   bool quiet = false;
 };
 
@@ -34,7 +34,14 @@ std::vector<std::string> split_names(const std::string& text) {
 }
 
 int run_experiment_command(const ExperimentArgs& a) {
-  const experiment::ExperimentConfig config = experiment::load_experiment_config(a.config);
+  experiment::ExperimentConfig config = experiment::load_experiment_config(a.config);
+  if (!a.device.empty()) {
+    if (!config::valid_device_name(a.device)) {
+      throw InputError("--device '" + a.device + "': must be auto, cpu, cuda or cuda:N");
+    }
+    config.training.device = a.device;
+    for (auto& m : config.models) m.training.device = a.device;
+  }
   experiment::ExperimentOptions options;
   options.run_dir = a.out;
   options.dataroot_override = a.dataroot;
@@ -68,6 +75,9 @@ void add_experiment_commands(CLI::App& app, Action& action) {
       ->required();
   c->add_option("--dataroot", args->dataroot, "nuScenes dataroot (replaces data.dataroot of a nuscenes config)");
   c->add_option("--only", args->only, "Models to run, comma separated (default: all of the config)");
+  c->add_option("--device", args->device,
+                "auto | cpu | cuda | cuda:N for every learned model's training and evaluation (overrides the "
+                "config; a stage trained elsewhere is not redone)");
   c->add_flag("--quiet", args->quiet, "No progress on stderr");
   c->callback([&action, args] { action = [args] { return run_experiment_command(*args); }; });
 }

@@ -32,7 +32,8 @@ using nlohmann::json;
 
 struct PredictArgs {
   std::string dataroot, version = "v1.0-mini", split, model, out;
-  int top = 25;  // learned models: modes kept per prediction
+  std::string device = "auto";  // learned models: where the model runs
+  int top = 25;                 // learned models: modes kept per prediction
   bool quiet = false;
 };
 
@@ -69,7 +70,7 @@ int run_predict(const PredictArgs& a) {
   if (!learned) predictor = predict::make_physics_predictor(a.model);
   const ns::Tables tables = load_tables(a.dataroot, a.version, a.quiet);
 #ifdef COVERNET_CLI_TRAIN
-  if (learned) predictor = train::load_predictor(a.model, tables, a.top);
+  if (learned) predictor = train::load_predictor(a.model, tables, a.top, a.device);
 #endif
   const ns::PredictHelper helper(tables);
   const ns::PredictionSplit split = ns::load_prediction_split(a.dataroot, a.split);
@@ -142,6 +143,8 @@ void add_predict_commands(CLI::App& app, Action& action) {
                   "constant_velocity_heading | physics_oracle | a learned checkpoint (RUN_DIR/best.pt)")
         ->required();
     c->add_option("--top", args->top, "Learned models: the most probable modes kept (<= 25)")->capture_default_str();
+    c->add_option("--device", args->device, "Learned models: auto | cpu | cuda | cuda:N (auto: CUDA when available)")
+        ->capture_default_str();
     c->add_option("--out", args->out, "Output submission JSON")->required();
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_predict(*args); }; });

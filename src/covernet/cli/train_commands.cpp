@@ -19,13 +19,19 @@ namespace covernet::cli {
 namespace {
 
 struct TrainArgs {
-  std::string config, out;
+  std::string config, out, device;  // device: overrides the config's
   bool resume = false;
 };
 
 int run_train(const TrainArgs& a) {
   const auto start = std::chrono::steady_clock::now();
-  const train::TrainConfig config = train::load_train_config(a.config);
+  train::TrainConfig config = train::load_train_config(a.config);
+  if (!a.device.empty()) {
+    if (!config::valid_device_name(a.device)) {
+      throw InputError("--device '" + a.device + "': must be auto, cpu, cuda or cuda:N");
+    }
+    config.device = a.device;
+  }
   train::RunOptions options;
   options.resume = a.resume;
   options.distributed = distributed_env_from_environment();
@@ -51,6 +57,7 @@ int run_train(const TrainArgs& a) {
                    {"best", r.best_checkpoint.string()},
                    {"last", r.last_checkpoint.string()},
                    {"world_size", env.world_size},
+                   {"device", config.device},
                    {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}});
   }
   return 0;
@@ -66,6 +73,8 @@ void add_train_commands(CLI::App& app, Action& action) {
   c->add_option("--config", args->config, "Training config JSON (docs/training.md)")->required();
   c->add_option("--out", args->out, "RUN_DIR: created; refused when another run holds it")->required();
   c->add_flag("--resume", args->resume, "Continue from RUN_DIR's last intact checkpoint (a fresh start if none)");
+  c->add_option("--device", args->device,
+                "auto | cpu | cuda | cuda:N: overrides the config's device (a run may move between devices on resume)");
   c->callback([&action, args] { action = [args] { return run_train(*args); }; });
 }
 

@@ -34,6 +34,9 @@ std::string DistributedEnv::validate() const {
     return "master_port = " + std::to_string(master_port) + ": must be in [1, 65535]";
   }
   if (world_size > 1 && master_addr.empty()) return "master_addr = \"\": must be given when world_size > 1";
+  if (local_rank < 0 || local_rank >= world_size) {
+    return "local_rank = " + std::to_string(local_rank) + ": must be in [0, world_size - 1]";
+  }
   return "";
 }
 
@@ -41,6 +44,7 @@ DistributedEnv parse_distributed_env(const EnvironmentLookup& lookup) {
   DistributedEnv env;
   env.world_size = env_int(lookup, "WORLD_SIZE", 1, 1, 1 << 16);
   env.rank = env_int(lookup, "RANK", 0, 0, env.world_size - 1);
+  env.local_rank = env_int(lookup, "LOCAL_RANK", 0, 0, env.world_size - 1);
   if (env.world_size > 1) {
     const char* addr = lookup("MASTER_ADDR");
     if (addr == nullptr || *addr == '\0') {

@@ -18,6 +18,9 @@ enum class ModelKind { kCoverNet, kMtp, kMultiPath };
 // The image backbones (model/backbone.hpp); kTiny is a small net for tests and demos.
 enum class Backbone { kResNet18, kResNet34, kResNet50, kTiny };
 enum class Optimizer { kSgd, kAdam };
+// Mixed precision of a training step (train/device.hpp): none (float32), bf16 autocast,
+// or fp16 autocast with a dynamic loss scale.
+enum class MixedPrecision { kNone, kBf16, kFp16 };
 // Where an experiment's data come from: the built-in synthetic world or a dataroot.
 enum class DataSource { kSynth, kNuScenes };
 // The trajectory-set families of paper §3.2-3.3.
@@ -41,6 +44,8 @@ template <>
 std::span<const Spelling<Backbone>> spellings();
 template <>
 std::span<const Spelling<Optimizer>> spellings();
+template <>
+std::span<const Spelling<MixedPrecision>> spellings();
 template <>
 std::span<const Spelling<DataSource>> spellings();
 template <>

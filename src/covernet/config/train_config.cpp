@@ -65,7 +65,24 @@ std::string TrainConfig::validate_optimisation() const {
   if (checkpoint_every_steps < 0) {
     return bad("checkpoint_every_steps", std::to_string(checkpoint_every_steps), "must be >= 0 (0: epoch end only)");
   }
+  if (!valid_device_name(device)) {
+    return bad("device", "'" + io::cut_for_message(device) + "'", "must be auto, cpu, cuda or cuda:N");
+  }
+  if (accumulation_steps < 1) return bad("accumulation_steps", std::to_string(accumulation_steps), "must be >= 1");
+  if (batch_size % accumulation_steps != 0) {
+    return bad("accumulation_steps", std::to_string(accumulation_steps),
+               "must divide batch_size = " + std::to_string(batch_size) + " (equal micro-batches)");
+  }
   return "";
+}
+
+bool valid_device_name(std::string_view device) {
+  if (device == "auto" || device == "cpu" || device == "cuda") return true;
+  if (!device.starts_with("cuda:") || device.size() == 5 || device.size() > 8) return false;
+  for (char ch : device.substr(5)) {
+    if (ch < '0' || ch > '9') return false;
+  }
+  return true;
 }
 
 std::string TrainConfig::validate() const {
@@ -138,6 +155,11 @@ void read_train_fields(ObjectReader& top, TrainConfig& c) {
   top.integer("threads", c.threads);
   top.integer("loader_threads", c.loader_threads);
   top.integer("checkpoint_every_steps", c.checkpoint_every_steps);
+  top.string("device", c.device);
+  top.enumeration("mixed_precision", c.mixed_precision);
+  top.integer("accumulation_steps", c.accumulation_steps);
+  top.boolean("channels_last", c.channels_last);
+  top.boolean("cudnn_benchmark", c.cudnn_benchmark);
 }
 
 TrainConfig parse_train_config(const json& j, const std::string& where) {
@@ -184,7 +206,12 @@ json to_json(const TrainConfig& c) {
           {"seed", c.seed},
           {"threads", c.threads},
           {"loader_threads", c.loader_threads},
-          {"checkpoint_every_steps", c.checkpoint_every_steps}};
+          {"checkpoint_every_steps", c.checkpoint_every_steps},
+          {"device", c.device},
+          {"mixed_precision", name(c.mixed_precision)},
+          {"accumulation_steps", c.accumulation_steps},
+          {"channels_last", c.channels_last},
+          {"cudnn_benchmark", c.cudnn_benchmark}};
 }
 
 double learning_rate(const TrainConfig& config, int epoch) {

@@ -43,6 +43,16 @@ struct TrainConfig {
   std::uint64_t seed = 0;
   int threads = 0, loader_threads = 0;  // 0: all cores
   int checkpoint_every_steps = 0;       // 0: only at epoch end
+  // Where and how fast (docs/training.md "Devices and speed"). device: auto (CUDA when
+  // this libtorch has it and a GPU is there, else the CPU), cpu, cuda, cuda:N.
+  std::string device = "auto";
+  MixedPrecision mixed_precision = MixedPrecision::kNone;
+  // Each step's batch in this many equal micro-batches, gradients summed before the
+  // optimiser step: the same step as one batch (up to float rounding; BatchNorm sees
+  // micro-batch statistics), in 1/N of the activation memory.
+  int accumulation_steps = 1;
+  bool channels_last = false;    // images and conv weights in NHWC
+  bool cudnn_benchmark = false;  // cuDNN picks its fastest algorithms (CUDA only)
 
   // The rules of the optimisation and schedule fields: "<field> = <value>: <rule>", empty
   // when valid (the field spelt as in the file: "optimizer.lr").
@@ -62,6 +72,9 @@ struct TrainConfig {
 // partial object (an experiment's training defaults, a model's overrides) overlays a
 // base. Strict (json_reader.hpp); does not validate.
 void read_train_fields(ObjectReader& reader, TrainConfig& config);
+
+// The spellings `device` takes: auto, cpu, cuda, cuda:N (N < 1000).
+bool valid_device_name(std::string_view device);
 
 // A whole training config: "model" required, defaults for the rest, validate().
 TrainConfig parse_train_config(const nlohmann::json& j, const std::string& where);

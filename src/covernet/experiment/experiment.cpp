@@ -651,10 +651,23 @@ config::TrainConfig Experiment::train_config(const ModelEntry& m, const Run& run
   return c;
 }
 
+// A training config as stage hashes see it. Where a run trains does not change what it
+// computes: a stage trained on one device is not redone on another. The speed options
+// that do change the arithmetic count only when set, so that runs recorded before they
+// existed keep their hashes.
+json hashed_training(json training) {
+  training.erase("device");
+  training.erase("cudnn_benchmark");
+  if (training.value("mixed_precision", "none") == "none") training.erase("mixed_precision");
+  if (training.value("accumulation_steps", 1) == 1) training.erase("accumulation_steps");
+  if (!training.value("channels_last", false)) training.erase("channels_last");
+  return training;
+}
+
 // Hashed without the absolute paths (a moved RUN_DIR still resumes): the set's and the
 // data's stage hashes stand for them.
 json Experiment::train_inputs(const ModelEntry& m, const Run& run) const {
-  json hashed = config::to_json(train_config(m, run));
+  json hashed = hashed_training(config::to_json(train_config(m, run)));
   hashed["data"].erase("dataroot");
   hashed["model"].erase("trajectory_set");
   return versioned(
@@ -664,6 +677,7 @@ json Experiment::train_inputs(const ModelEntry& m, const Run& run) const {
 
 json Experiment::eval_inputs(const ModelEntry& m, const Run& run) const {
   json model = to_json(m);
+  if (model.contains("training")) model["training"] = hashed_training(model["training"]);
   model.erase("seeds");  // a run's evaluation depends on its own seed (below), not the others'
   json inputs = {{"data", data_hash_}, {"model", model}, {"evaluation", to_json(config_.evaluation)}};
   if (m.learned()) inputs["train"] = json_hash(train_inputs(m, run));
@@ -705,7 +719,7 @@ std::unique_ptr<predict::Predictor> Experiment::predictor_of(const ModelEntry& m
   if (!m.learned()) return predict::make_physics_predictor(std::string(config::name(m.kind)));
   const auto& t = runner_.results().at("train/" + m.name + run_suffix(run));
   return load_learned_predictor(run_dir() / t.outcome.summary.at("checkpoint").get<std::string>(), tables(),
-                                config_.evaluation.top_modes);
+                                config_.evaluation.top_modes, m.training.device);
 }
 
 void Experiment::stage_eval(const ModelEntry& m, const Run& run) {

@@ -25,8 +25,9 @@ TrainOutcome train_learned_model(const config::TrainConfig& config, const std::f
 }
 
 std::unique_ptr<predict::Predictor> load_learned_predictor(const std::filesystem::path& checkpoint,
-                                                           const data::nuscenes::Tables& tables, int top) {
-  return train::load_predictor(checkpoint, tables, top);
+                                                           const data::nuscenes::Tables& tables, int top,
+                                                           const std::string& device) {
+  return train::load_predictor(checkpoint, tables, top, device);
 }
 
 #else
@@ -47,7 +48,7 @@ TrainOutcome train_learned_model(const config::TrainConfig&, const std::filesyst
 }
 
 std::unique_ptr<predict::Predictor> load_learned_predictor(const std::filesystem::path& checkpoint,
-                                                           const data::nuscenes::Tables&, int) {
+                                                           const data::nuscenes::Tables&, int, const std::string&) {
   no_libtorch(checkpoint.string());
 }
 

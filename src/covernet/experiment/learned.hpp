@@ -27,8 +27,9 @@ struct TrainOutcome {
 TrainOutcome train_learned_model(const config::TrainConfig& config, const std::filesystem::path& run_dir,
                                  bool resume, bool show_progress, const config::DistributedEnv& distributed);
 
-// train::load_predictor.
+// train::load_predictor, the model on `device` (train/device.hpp's spellings).
 std::unique_ptr<predict::Predictor> load_learned_predictor(const std::filesystem::path& checkpoint,
-                                                           const data::nuscenes::Tables& tables, int top);
+                                                           const data::nuscenes::Tables& tables, int top,
+                                                           const std::string& device);
 
 }  // namespace covernet::experiment

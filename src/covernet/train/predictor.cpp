@@ -5,6 +5,7 @@
 
 #include "covernet/core/error.hpp"
 #include "covernet/geometry/frames.hpp"
+#include "covernet/train/device.hpp"
 #include "covernet/train/trainer.hpp"
 
 namespace covernet::train {
@@ -52,12 +53,15 @@ class LearnedPredictor final : public predict::Predictor {
       torch::NoGradGuard no_grad;
       const bool was_training = model_->is_training();
       model_->eval();
+      // The model's device (a GPU for a model trained or loaded there); results back on
+      // the CPU in double.
+      const torch::Device device = device_of(*model_);
       const model::ModelOutput output =
-          model_->forward(torch::from_blob(images.data(), {n, 3, rows_, cols_}, torch::kFloat32),
-                          torch::from_blob(state.data(), {n, kStateSize}, torch::kFloat32));
+          model_->forward(to_device(torch::from_blob(images.data(), {n, 3, rows_, cols_}, torch::kFloat32), device),
+                          to_device(torch::from_blob(state.data(), {n, kStateSize}, torch::kFloat32), device));
       if (was_training) model_->train();
-      modes = output.modes.to(torch::kFloat64).contiguous();
-      probabilities = output.probabilities.to(torch::kFloat64).contiguous();
+      modes = output.modes.to(torch::kCPU, torch::kFloat64).contiguous();
+      probabilities = output.probabilities.to(torch::kCPU, torch::kFloat64).contiguous();
     }
     if (modes.dim() != 4 || modes.size(0) != n || modes.size(3) != 2 || probabilities.dim() != 2 ||
         probabilities.size(0) != n || probabilities.size(1) != modes.size(1)) {

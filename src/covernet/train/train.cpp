@@ -7,6 +7,7 @@
 #include "covernet/data/nuscenes/tables.hpp"
 #include "covernet/data/nuscenes/split_samples.hpp"
 #include "covernet/raster/rasterizer.hpp"
+#include "covernet/train/device.hpp"
 #include "covernet/train/trainer.hpp"
 
 namespace covernet::train {
@@ -68,9 +69,13 @@ TrainResult train(const TrainConfig& config, const std::filesystem::path& run_di
 }
 
 std::unique_ptr<predict::Predictor> load_predictor(const std::filesystem::path& checkpoint,
-                                                   const data::nuscenes::Tables& tables, int top) {
+                                                   const data::nuscenes::Tables& tables, int top,
+                                                   const std::string& device) {
   if (top < 1) throw InputError("top = " + std::to_string(top) + ": must be >= 1 (modes kept per prediction)");
+  const torch::Device on = resolve_device(device, "--device");
   LoadedModel loaded = load_checkpoint_model(checkpoint);
+  loaded.model->to(on);
+  if (loaded.config.channels_last) to_channels_last(*loaded.model);
   auto rasterizer = std::make_shared<raster::Rasterizer>(tables, loaded.config.raster);
   RenderFn render = rasterizer_render(*rasterizer);
   return make_learned_predictor(loaded.model, std::move(render), loaded.config.raster.rows(),

@@ -47,9 +47,11 @@ struct TrainResult {
 TrainResult train(const TrainConfig& config, const std::filesystem::path& run_dir, const RunOptions& options = {});
 
 // A Predictor for a checkpoint (RUN_DIR/best.pt): rasters the sample with the config's
-// raster params, runs the model, returns the top `top` modes in the global frame.
+// raster params, runs the model on `device` (auto, cpu, cuda, cuda:N; train/device.hpp),
+// returns the top `top` modes in the global frame. A checkpoint loads on any device,
+// whichever device wrote it.
 std::unique_ptr<predict::Predictor> load_predictor(const std::filesystem::path& checkpoint,
                                                    const data::nuscenes::Tables& tables,
-                                                   int top = 25);
+                                                   int top = 25, const std::string& device = "auto");
 
 }  // namespace covernet::train

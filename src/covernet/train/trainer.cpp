@@ -22,6 +22,7 @@
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/io/json_file.hpp"
 #include "covernet/train/checkpoint.hpp"
+#include "covernet/train/device.hpp"
 
 namespace covernet::train {
 
@@ -131,7 +132,9 @@ void open_payload(const std::string& bytes, const std::string& where, Payload& p
   }
   try {
     std::istringstream in(bytes);
-    p.root.load_from(in);
+    // Onto the CPU whatever device wrote it (a GPU run's checkpoint loads where there is
+    // no GPU); the caller moves the model and optimiser state to its device.
+    p.root.load_from(in, torch::Device(torch::kCPU));
     c10::IValue meta;
     p.root.read("meta", meta);
     if (!meta.isString()) throw InputError(located(where, "checkpoint meta is not a string"));
@@ -176,11 +179,14 @@ void load_model_weights(Payload& p, torch::nn::Module& model, const std::string&
 }
 
 // The config fields that must not change on resume: all but "epochs" (a run may be
-// extended) and the thread counts (they change speed, not the arithmetic of a step on
-// one thread count; documented).
-json resume_identity(json config) {
-  for (const char* key : {"epochs", "threads", "loader_threads"}) config.erase(key);
-  return config;
+// extended), the thread counts (they change speed, not the arithmetic of a step on one
+// thread count; documented), and the device and cuDNN's algorithm choice (a run moves
+// between machines). A checkpoint's config is first completed with the defaults of
+// fields added since it was written.
+json resume_identity(const json& config, const std::string& where) {
+  json full = to_json(parse_train_config(config, where + ": config"));
+  for (const char* key : {"epochs", "threads", "loader_threads", "device", "cudnn_benchmark"}) full.erase(key);
+  return full;
 }
 
 std::string first_difference(const json& a, const json& b, const std::string& prefix = "") {
@@ -297,6 +303,8 @@ struct Run {
   json config_json;
   std::shared_ptr<model::TrajectoryModelImpl> net;
   std::unique_ptr<torch::optim::Optimizer> optimizer;
+  torch::Device device{torch::kCPU};
+  LossScaler scaler;  // fp16 only
   RunState state;
   std::int64_t steps_this_call = 0;
   Clock::time_point start = Clock::now();
@@ -336,12 +344,23 @@ std::size_t check_run(const TrainConfig& config, const TrainInputs& inputs, cons
     throw InputError("batch_size = " + std::to_string(config.batch_size) + ": must be a multiple of WORLD_SIZE = " +
                      std::to_string(world_size) + " (the global batch is split evenly over the ranks)");
   }
+  if ((config.batch_size / world_size) % config.accumulation_steps != 0) {
+    throw InputError("accumulation_steps = " + std::to_string(config.accumulation_steps) +
+                     ": must divide each rank's batch of " + std::to_string(config.batch_size / world_size) +
+                     " (batch_size / WORLD_SIZE) into equal micro-batches");
+  }
   const std::size_t steps = inputs.train_samples.size() / static_cast<std::size_t>(config.batch_size);
   if (steps == 0) {
     throw InputError("training split: " + std::to_string(inputs.train_samples.size()) +
                      " samples, fewer than one batch of " + std::to_string(config.batch_size));
   }
   return steps;
+}
+
+// The model on the run's device, in its memory format.
+void place_model(Run& run) {
+  run.net->to(run.device);
+  if (run.config.channels_last) to_channels_last(*run.net);
 }
 
 // Model, optimizer and run state from RUN_DIR's newest good checkpoint. False when there
@@ -353,20 +372,24 @@ bool resume_from_checkpoint(Run& run) {
   const std::string where = found->path.string();
   Payload p;
   open_payload(found->payload, where, p);
-  if (const std::string d = first_difference(resume_identity(p.meta.at("config")), resume_identity(run.config_json));
+  if (const std::string d =
+          first_difference(resume_identity(p.meta.at("config"), where), resume_identity(run.config_json, "this run"));
       !d.empty()) {
     throw InputError(located(where, "the config differs from the checkpoint's in '" + d +
-                                        "' (only epochs and thread counts may change on resume; use a new RUN_DIR)"));
+                                        "' (only epochs, thread counts, device and cudnn_benchmark may change on "
+                                        "resume; use a new RUN_DIR)"));
   }
   if (p.meta.value("world_size", 1) != run.env().world_size) {
     std::cerr << "covernet train: resuming a run of world size " << p.meta.value("world_size", 1) << " with "
               << run.env().world_size << " (same global batch; the arithmetic of the reduction differs)\n";
   }
   load_model_weights(p, *run.net, where);
+  place_model(run);  // the weights were read onto the CPU
   try {
     torch::serialize::InputArchive optimizer_archive;
     p.root.read("optimizer", optimizer_archive);
     run.optimizer->load(optimizer_archive);
+    move_optimizer_state(*run.optimizer, run.device);
     torch::Tensor rng;
     p.root.read("torch_rng", rng);
     if (run.main) set_rng_state(rng);
@@ -388,8 +411,12 @@ bool resume_from_checkpoint(Run& run) {
 // fresh one otherwise (refused when RUN_DIR already holds a run).
 void start_run(Run& run, const fs::path& run_dir) {
   torch::manual_seed(run.config.seed);
+  run.device = resolve_device(run.config.device, "device", run.env().local_rank);
+  check_speed_options(run.config.mixed_precision, run.device);
+  set_cudnn_benchmark(run.config.cudnn_benchmark);
   const ModelFactory factory = run.inputs.make_model ? run.inputs.make_model : ModelFactory(model::make_model);
-  run.net = factory(run.config.model);
+  run.net = factory(run.config.model);  // initialised on the CPU: the same weights on every device
+  place_model(run);
   run.optimizer = make_optimizer(run.config, run.net->parameters());
   bool resumed = false;
   std::error_code ec;
@@ -420,23 +447,43 @@ struct EpochWork {
   bool stopped = false;  // the test hook stopped it mid-epoch
 };
 
-// One optimisation step on `batch`; returns the loss averaged over ranks.
+// One optimisation step on `batch`, in accumulation_steps equal micro-batches whose
+// gradients add up (each loss divided by their number); returns the loss averaged over
+// ranks.
 double train_step(Run& run, Communicator& comm, Batch& batch, int epoch, double lr) {
   const std::int64_t n = batch.size();
   const TrainInputs& in = run.inputs;
-  const auto images = torch::from_blob(batch.images.data(), {n, 3, in.rows, in.cols}, torch::kFloat32);
-  const auto state_in = torch::from_blob(batch.state.data(), {n, kStateSize}, torch::kFloat32);
-  const auto future = torch::from_blob(batch.future.data(), {n, run.horizon, 2}, torch::kFloat32);
+  const TrainConfig& c = run.config;
+  torch::Tensor images = to_device(torch::from_blob(batch.images.data(), {n, 3, in.rows, in.cols}, torch::kFloat32),
+                                   run.device);
+  if (c.channels_last) images = images.contiguous(torch::MemoryFormat::ChannelsLast);
+  const torch::Tensor state_in =
+      to_device(torch::from_blob(batch.state.data(), {n, kStateSize}, torch::kFloat32), run.device);
+  const torch::Tensor future =
+      to_device(torch::from_blob(batch.future.data(), {n, run.horizon, 2}, torch::kFloat32), run.device);
   std::vector<torch::Tensor> buffers = run.net->buffers();
   if (run.env().world_size > 1) {
     torch::NoGradGuard no_grad;
     comm.broadcast(buffers, 0);  // BatchNorm running statistics follow rank 0 (DDP's broadcast_buffers)
   }
   run.optimizer->zero_grad();
-  const model::ModelOutput out = run.net->forward(images, state_in);
-  torch::Tensor loss = run.net->loss(out, state_in, future);
-  loss.backward();
-  torch::Tensor loss_value = loss.detach().reshape({1}).to(torch::kFloat32).clone();
+  const bool fp16 = c.mixed_precision == config::MixedPrecision::kFp16;
+  const std::int64_t parts = c.accumulation_steps, micro = n / parts;
+  torch::Tensor loss_value = torch::zeros({1}, torch::TensorOptions().dtype(torch::kFloat32).device(run.device));
+  for (std::int64_t k = 0; k < parts; ++k) {
+    const auto part = [&](const torch::Tensor& t) { return parts == 1 ? t : t.narrow(0, k * micro, micro); };
+    torch::Tensor loss;
+    {
+      AutocastScope autocast(run.device, c.mixed_precision);
+      const model::ModelOutput out = run.net->forward(part(images), part(state_in));
+      loss = run.net->loss(out, part(state_in), part(future));
+    }
+    loss = loss.to(torch::kFloat32);
+    if (parts > 1) loss = loss / static_cast<double>(parts);
+    (fp16 ? loss * run.scaler.scale() : loss).backward();
+    loss_value += loss.detach().reshape({1});
+  }
+  loss_value = loss_value.to(torch::kCPU);
   if (run.env().world_size > 1) {
     std::vector<torch::Tensor> reduce;
     for (auto& p : run.net->parameters()) {
@@ -453,7 +500,14 @@ double train_step(Run& run, Communicator& comm, Batch& batch, int epoch, double 
                               "); the weights are not updated. Lower optimizer.lr, or check the data",
                           epoch + 1, step, lr);
   }
-  run.optimizer->step();
+  if (fp16) {
+    // fp16 gradients that overflowed: skip this step and lower the scale (GradScaler).
+    const bool finite = run.scaler.unscale(run.net->parameters());
+    if (finite) run.optimizer->step();
+    run.scaler.update(finite);
+  } else {
+    run.optimizer->step();
+  }
   return loss_d;
 }
 
@@ -542,7 +596,8 @@ void finish_epoch(Run& run, const EpochWork& work, int epoch, Clock::time_point 
                        {"step_s", work.step_s},
                        {"loader_wait_s", work.loader.wait_s},
                        {"loader_build_s", work.loader.produce_s},
-                       {"world_size", run.env().world_size}};
+                       {"world_size", run.env().world_size},
+                       {"device", run.device.str()}};
     io::write_text_atomic(run.log_path, kept_log(run.log_path, epoch) + line.dump() + "\n");
     if (run.options.show_progress) {
       std::cerr << "epoch " << epoch + 1 << ": train loss " << fixed(train_loss, 4);
