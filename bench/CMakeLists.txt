@@ -9,8 +9,8 @@ target_compile_definitions(nuscenes_bench PRIVATE COVERNET_SHARED_DATA="${COVERN
 
 # Benchmarks of optional modules, built when their module is.
 if(TARGET covernet_raster AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/raster_bench.cpp)
-  add_executable(raster_bench raster_bench.cpp)
-  target_link_libraries(raster_bench PRIVATE covernet::raster covernet::data)
+  add_executable(raster_bench raster_bench.cpp raster_bulk_bench.cpp)
+  target_link_libraries(raster_bench PRIVATE covernet::raster covernet::data nlohmann_json::nlohmann_json)
   target_compile_definitions(raster_bench PRIVATE
     COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

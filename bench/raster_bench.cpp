@@ -8,6 +8,18 @@
 //
 // The devkit is timed by tests/raster/fixtures/devkit_rasters.py --time (which loads the
 // tables and maps first and times only make_input_representation).
+//
+// Bulk mode (issue 20): rasters of a whole split written to disk, as `covernet raster
+// --split` writes them (raster::write_raster_batch), on 1 thread, the one-off loading
+// apart, and the devkit's make_input_representation + cv2.imwrite per raster in the same
+// run (bench/devkit_raster_time.py, after its own loading):
+//
+//   build/bench/raster_bench --split mini_train [--limit N] [--devkit DIR] [--devkit-sample M] [--repeats R]
+//
+// DIR is the devkit's python-sdk (or the checkout holding it); without it the devkit rows
+// are skipped. The devkit renders M tokens (default 100, every k-th of the split: at
+// ~130 ms each all 838 would take two minutes); covernet is timed on all of them and on
+// the devkit's M, and the ratios use the same M tokens.
 
 #include <algorithm>
 #include <chrono>
@@ -21,7 +33,9 @@
 #include "covernet/data/nuscenes/predict_helper.hpp"
 #include "covernet/data/nuscenes/split.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/raster/batch.hpp"
 #include "covernet/raster/rasterizer.hpp"
+#include "raster_bulk_bench.hpp"
 
 namespace fs = std::filesystem;
 namespace ns = covernet::data::nuscenes;
@@ -65,6 +79,9 @@ Timing ms_per_raster(const Rasterizer& r, const std::vector<std::string>& tokens
 }  // namespace
 
 int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--split") return covernet::bench::bulk_main(argc, argv);
+  }
   int repeats = 20, threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   bool devkit = true;
   std::string paths = "both";  // fast | parity | both
@@ -72,13 +89,7 @@ int main(int argc, char** argv) {
   std::string sdk = "/tmp/raster_devkit/python-sdk";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
+    auto next = [&] { return covernet::bench::flag_value(argc, argv, i); };
     if (a == "--repeats") repeats = std::max(1, std::atoi(next().c_str()));
     else if (a == "--threads") threads = std::max(1, std::atoi(next().c_str()));
     else if (a == "--no-devkit") devkit = false;
@@ -88,7 +99,8 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr, "usage: raster_bench [--repeats N] [--threads N] [--path fast|parity|both] [--no-devkit] "
                            "[--devkit-python P] "
-                           "[--devkit-sdk DIR]\n");
+                           "[--devkit-sdk DIR]\n"
+                           "       raster_bench --split NAME [--limit N] [--devkit DIR] [--devkit-sample M] [--repeats R]\n");
       return 2;
     }
   }

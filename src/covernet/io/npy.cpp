@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
@@ -243,27 +244,34 @@ void write_as(const std::filesystem::path& path, const std::vector<std::size_t>&
     throw std::invalid_argument("write_npy: shape " + shape_string(shape) + " does not hold " +
                                 std::to_string(values.size()) + " values");
   }
-  std::string header = std::string("{'descr': '") + descr +
-                       "', 'fortran_order': False, 'shape': " + shape_string(shape) + ", }";
-  // numpy pads the header with spaces so that the data starts on a 64-byte boundary.
-  const std::size_t preamble = kMagicSize + 2 + 2;
-  std::size_t total = preamble + header.size() + 1;
-  header.append((64 - total % 64) % 64, ' ');
-  header.push_back('\n');
+  const std::string preamble = npy_preamble(descr, shape);
   write_file_atomic(path, [&](std::ostream& out) {
-    out.write(kMagic, kMagicSize);
-    const char version[2] = {1, 0};
-    out.write(version, 2);
-    const char len[2] = {static_cast<char>(header.size() & 0xff),
-                         static_cast<char>((header.size() >> 8) & 0xff)};
-    out.write(len, 2);
-    out.write(header.data(), static_cast<std::streamsize>(header.size()));
+    out.write(preamble.data(), static_cast<std::streamsize>(preamble.size()));
     out.write(reinterpret_cast<const char*>(values.data()),
               static_cast<std::streamsize>(values.size() * sizeof(T)));
   });
 }
 
 }  // namespace
+
+std::string npy_preamble(std::string_view descr, const std::vector<std::size_t>& shape) {
+  std::string header = "{'descr': '" + std::string(descr) + "', 'fortran_order': False, 'shape': " +
+                       shape_string(shape) + ", }";
+  // numpy pads the header with spaces so that the data starts on a 64-byte boundary.
+  const std::size_t fixed = kMagicSize + 2 + 2;
+  header.append((64 - (fixed + header.size() + 1) % 64) % 64, ' ');
+  header.push_back('\n');
+  if (header.size() > 0xffff) {
+    throw std::invalid_argument("npy_preamble: a header of " + std::to_string(header.size()) +
+                                " bytes does not fit format 1.0");
+  }
+  std::string out(kMagic, kMagicSize);
+  out += '\x01';  // version 1.0
+  out += '\x00';
+  out += static_cast<char>(header.size() & 0xff);
+  out += static_cast<char>((header.size() >> 8) & 0xff);
+  return out + header;
+}
 
 std::string shape_string(const std::vector<std::size_t>& shape) {
   std::string s = "(";

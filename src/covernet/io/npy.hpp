@@ -38,6 +38,13 @@ void write_npy(const std::filesystem::path& path, const std::vector<std::size_t>
 void write_npy(const std::filesystem::path& path, const std::vector<std::size_t>& shape,
                const std::vector<double>& values);
 
+// The bytes in front of the data of a version 1.0 file holding `shape` of `descr` in C
+// order: magic, version, header length and the header dict, padded with spaces and a
+// newline so that the data starts on a 64-byte boundary, as numpy writes it (without the
+// extra room numpy >= 1.24 leaves for the first axis to grow). Shared by write_npy and
+// MappedNpyWriter (mapped_npy.hpp).
+std::string npy_preamble(std::string_view descr, const std::vector<std::size_t>& shape);
+
 // "(3, 12, 2)" — shapes in numpy's own spelling, for messages.
 std::string shape_string(const std::vector<std::size_t>& shape);
 
