@@ -5,7 +5,9 @@ target_compile_definitions(trajset_bench PRIVATE
 
 add_executable(nuscenes_bench nuscenes_bench.cpp)
 target_link_libraries(nuscenes_bench PRIVATE covernet::data)
-target_compile_definitions(nuscenes_bench PRIVATE COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}")
+# bench/devkit_load.py is run from the source tree (--devkit).
+target_compile_definitions(nuscenes_bench PRIVATE
+  COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Benchmarks of optional modules, built when their module is.
 if(TARGET covernet_raster AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/raster_bench.cpp)

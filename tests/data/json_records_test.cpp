@@ -2,7 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <charconv>
+#include <cstdio>
+#include <cstring>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
@@ -107,6 +113,125 @@ TEST(JsonRecords, NumbersEqualNlohmannOnRealMini) {
     ++n;
   });
   EXPECT_EQ(n, dom.size());
+}
+
+// The scanner's own decimal fast path (Clinger's) and its integer path against strtod /
+// from_chars, bit for bit, over numbers of every length around the limits: 15-20
+// digits, mantissas near 2^53, up to 25 fraction digits, signs, zeros and exponents.
+TEST(JsonRecords, NumbersEqualStrtodBitForBit) {
+  std::mt19937_64 rng(20);
+  std::vector<std::string> texts = {"0",   "-0",  "0.0", "-0.0", "9007199254740992", "9007199254740993",
+                                    "0.9007199254740993", "900719925474099.3", "-1.0000000000000002",
+                                    "999999999999999999", "-999999999999999999", "9223372036854775807",
+                                    "-9223372036854775808", "9223372036854775808", "12345678901234567890",
+                                    "0.0000000000000000000001", "1.5e3", "2E-5", "7e+2", "-0.07697135254130444"};
+  for (int n = 0; n < 20000; ++n) {
+    std::string t = rng() % 4 == 0 ? "-" : "";
+    const int int_digits = 1 + static_cast<int>(rng() % 20), frac_digits = static_cast<int>(rng() % 26);
+    if (rng() % 3 == 0) {
+      t += '0';  // a 0.xxx number
+    } else {
+      t += static_cast<char>('1' + rng() % 9);
+      for (int d = 1; d < int_digits; ++d) t += static_cast<char>('0' + rng() % 10);
+    }
+    if (frac_digits > 0) {
+      t += '.';
+      for (int d = 0; d < frac_digits; ++d) t += static_cast<char>('0' + rng() % 10);
+    }
+    if (rng() % 8 == 0) {
+      t += 'e';
+      t += std::to_string(static_cast<int>(rng() % 40) - 20);
+    }
+    texts.push_back(t);
+  }
+  for (const std::string& t : texts) {
+    parse_json_records("[{\"x\": " + t + ", \"v\": [" + t + "]}]", "t.json", "thing", [&](const FlatRecord& r) {
+      const double want = std::strtod(t.c_str(), nullptr);
+      const FieldValue& x = *r.find("x");
+      // An integer's value is its int64's, so "-0" is +0.0 there, as nlohmann reads it.
+      const bool integer_zero = want == 0 && t.find_first_of(".eE") == std::string::npos;
+      if (!integer_zero) {
+        ASSERT_EQ(std::memcmp(&x.number, &want, sizeof want), 0) << t << ": " << x.number << " vs " << want;
+      }
+      ASSERT_EQ(r.number_span("v", 1)[0], want) << t;
+      std::int64_t i = 0;
+      const bool is_int = t.find_first_of(".eE") == std::string::npos &&
+                          std::from_chars(t.data(), t.data() + t.size(), i).ec == std::errc();
+      ASSERT_EQ(x.is_integer, is_int) << t;
+      if (is_int) {
+        ASSERT_EQ(x.integer, i) << t;
+      }
+    });
+  }
+}
+
+// Strings cross the scanner's eight-byte steps at every offset: a stop byte (quote,
+// escape, control character) at each position is found, and bytes >= 0x80 are kept.
+TEST(JsonRecords, StringsAreScannedExactlyAtEveryOffset) {
+  for (std::size_t len = 0; len < 40; ++len) {
+    for (std::size_t at = 0; at <= len; ++at) {
+      // (Concatenated rather than insert()ed: GCC 12 warns falsely on insert.)
+      const auto with = [&](const char* middle) { return std::string(at, 'x') + middle + std::string(len - at, 'x'); };
+      const std::string plain = with("\xc3\xa9"), escaped = with("\\\"");
+      std::string text;
+      parse_json_records("[{\"s\": \"" + plain + "\", \"e\": \"" + escaped + "\"}]", "t.json", "thing",
+                         [&](const FlatRecord& r) {
+                           EXPECT_EQ(r.text("s"), plain);
+                           text = r.text("e");
+                         });
+      EXPECT_EQ(text, with("\"")) << len << " " << at;
+      EXPECT_NE(error_of("[{\"s\": \"" + with("\x01") + "\"}]").find("control character inside a string"), std::string::npos)
+          << len << " " << at;
+    }
+  }
+}
+
+// A file larger than the step after which the scanned pages are handed back: every record
+// is read, and an error after the hand-back still names the right record and byte.
+TEST(JsonRecords, ReadsAMappedFileBeyondThePagesHandedBack) {
+  const auto dir = std::filesystem::temp_directory_path() / ("covernet_json_records_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::string bytes = "[\n";
+  const std::size_t n = 40000;  // ~12 MB, past the 4 MB step three times
+  for (std::size_t i = 0; i < n; ++i) {
+    char token[33];
+    std::snprintf(token, sizeof token, "%032zx", i);
+    bytes += std::string(i ? ",\n" : "") + "{\"token\": \"" + token + "\", \"pad\": \"" + std::string(250, 'p') +
+             "\", \"i\": " + std::to_string(i) + "}";
+  }
+  std::size_t count = 0;
+  io::write_file_atomic(dir / "ok.json", [&](std::ostream& o) { o << bytes << "\n]\n"; });
+  read_json_records(dir / "ok.json", "thing", [&](const FlatRecord& r) {
+    ASSERT_EQ(r.integer("i"), static_cast<std::int64_t>(r.index()));
+    ++count;
+  });
+  EXPECT_EQ(count, n);
+  io::write_file_atomic(dir / "bad.json", [&](std::ostream& o) { o << bytes << ",\n?"; });
+  std::string error;
+  try {
+    read_json_records(dir / "bad.json", "thing", [](const FlatRecord&) {});
+  } catch (const InputError& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("thing record 40000 is a scalar, expected an object"), std::string::npos) << error;
+  try {
+    io::write_file_atomic(dir / "empty.json", [](std::ostream&) {});
+    read_json_records(dir / "empty.json", "thing", [](const FlatRecord&) {});
+    error = "(no error)";
+  } catch (const InputError& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("empty.json: malformed JSON near byte 0 (in thing record 0): the file is empty"),
+            std::string::npos)
+      << error;
+  try {
+    read_json_records(dir / "absent.json", "thing", [](const FlatRecord&) {});
+    error = "(no error)";
+  } catch (const InputError& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("absent.json: no such file"), std::string::npos) << error;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(JsonRecords, LinksTreatEmptyAndNullAsNone) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 namespace covernet::data::nuscenes {
 namespace {
 
@@ -20,6 +22,23 @@ TEST(Token, RefusesWhatIsNotThirtyTwoHexDigits) {
   EXPECT_FALSE(Token::parse("3950bd41f74548429c0f7700ff3d82690"));  // 33
   EXPECT_FALSE(Token::parse("01a3b994-8aa9-450d-865a-ceb0666c90f"));
   EXPECT_FALSE(Token::parse("g950bd41f74548429c0f7700ff3d8269"));
+}
+
+// Every byte value at the first and last digit: the 22 hex digits parse, the other 234
+// bytes (NUL and those >= 0x80 included) refuse the token.
+TEST(Token, ParsesEachHexDigitAndRefusesEveryOtherByte) {
+  for (const std::size_t at : {std::size_t{0}, std::size_t{31}}) {
+    for (int c = 0; c < 256; ++c) {
+      std::string text(32, '0');
+      text[at] = static_cast<char>(c);
+      const bool hex = (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F');
+      const auto t = Token::parse(text);
+      ASSERT_EQ(t.has_value(), hex) << "byte " << c << " at " << at;
+      if (!hex) continue;
+      const int value = c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10;
+      EXPECT_EQ(at == 0 ? t->bytes[0] >> 4 : t->bytes[15] & 15, value) << "byte " << c;
+    }
+  }
 }
 
 TEST(TokenIndex, FindsEveryTokenAndReportsDuplicates) {

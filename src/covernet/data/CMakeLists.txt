@@ -1,6 +1,7 @@
 covernet_library(data
   SOURCES agent_sample.cpp
           nuscenes/token.cpp
+          nuscenes/mapped_file.cpp
           nuscenes/json_records.cpp
           nuscenes/tables.cpp
           nuscenes/predict_helper.cpp

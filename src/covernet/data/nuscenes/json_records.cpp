@@ -1,21 +1,27 @@
 #include "covernet/data/nuscenes/json_records.hpp"
 
+#include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <charconv>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <utility>
 
 #include "covernet/core/error.hpp"
-#include "covernet/io/atomic_file.hpp"
+#include "covernet/data/nuscenes/mapped_file.hpp"
 
 namespace covernet::data::nuscenes {
 
 using Kind = FieldValue::Kind;
 
 const FieldValue* FlatRecord::find(std::string_view key) const {
+  // The first byte before the whole name: most names of a record differ there, which
+  // spares a memcmp call per field (lookups were a tenth of the load).
   for (std::size_t i = 0; i < used_; ++i) {
-    if (fields_[i].first == key) return &fields_[i].second;
+    const std::string& name = fields_[i].name;
+    if (name.size() == key.size() && (key.empty() || name[0] == key[0]) && name == key) return &fields_[i].value;
   }
   return nullptr;
 }
@@ -78,6 +84,11 @@ std::int64_t FlatRecord::integer(std::string_view key) const {
 }
 
 std::vector<double> FlatRecord::numbers(std::string_view key, std::size_t size) const {
+  const std::span<const double> v = number_span(key, size);
+  return {v.begin(), v.end()};
+}
+
+std::span<const double> FlatRecord::number_span(std::string_view key, std::size_t size) const {
   const FieldValue& v = require(key);
   if (v.kind != Kind::kArray || v.array_other || v.numbers.size() != v.array_size) {
     fail(key, "is not an array of numbers");
@@ -104,6 +115,34 @@ namespace {
 
 bool is_ws(char c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t'; }
 
+// The bytes that end a plain run inside a string: the closing quote, an escape and the
+// control characters JSON forbids there.
+constexpr std::array<bool, 256> kStringStop = [] {
+  std::array<bool, 256> t{};
+  for (int c = 0; c < 0x20; ++c) t[c] = true;
+  t['"'] = t['\\'] = true;
+  return t;
+}();
+
+// The first stop byte in [q, end), or end. Strings are most of a table's bytes (32-digit
+// tokens, member names), so eight bytes are tested at a time: a word holds a stop byte
+// iff one of its bytes is < 0x20, or is '"' or '\\' (a zero after XOR with the repeated
+// byte). The usual bit tricks, exact here: a borrow only starts at a stop byte, and bytes
+// >= 0x80 (UTF-8) are masked by ~w. Then the byte loop finds which byte it was.
+const char* skip_plain(const char* q, const char* end) {
+  constexpr std::uint64_t kOnes = 0x0101010101010101ull, kHigh = 0x8080808080808080ull;
+  while (end - q >= 8) {
+    std::uint64_t w;
+    std::memcpy(&w, q, 8);
+    const std::uint64_t quote = w ^ (kOnes * '"'), slash = w ^ (kOnes * '\\');
+    const std::uint64_t hit = ((w - kOnes * 0x20) | (quote - kOnes) | (slash - kOnes)) & ~w & kHigh;
+    if (hit) break;
+    q += 8;
+  }
+  while (q < end && !kStringStop[static_cast<unsigned char>(*q)]) ++q;
+  return q;
+}
+
 void append_utf8(std::string& out, std::uint32_t cp) {
   if (cp < 0x80) {
     out += static_cast<char>(cp);
@@ -122,7 +161,16 @@ void append_utf8(std::string& out, std::uint32_t cp) {
   }
 }
 
+// 10^0 .. 10^22, each exact as a double (10^22 < 2^53 * 2^22 and 5^22 < 2^53).
+constexpr std::array<double, 23> kPowersOfTen = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                                 1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                                 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
 constexpr int kMaxDepth = 256;  // nesting inside a record; deeper is refused, not recursed
+
+// How far the scan moves between calls of its `scanned` hook (MappedFile::release_before):
+// rarely enough to cost nothing, often enough to keep only a few MB of the file resident.
+constexpr std::size_t kScannedStepBytes = std::size_t{4} << 20;
 
 }  // namespace
 
@@ -130,9 +178,13 @@ constexpr int kMaxDepth = 256;  // nesting inside a record; deeper is refused, n
 // reused FlatRecord slots.
 class RecordScanner {
  public:
+  // `scanned(offset)`, if set, is told now and then that the bytes before `offset` will
+  // not be read again.
   RecordScanner(std::string_view bytes, const std::filesystem::path& path, const std::string& table,
-                const std::function<void(const FlatRecord&)>& on_record)
-      : begin_(bytes.data()), p_(bytes.data()), end_(bytes.data() + bytes.size()), on_record_(on_record) {
+                const std::function<void(const FlatRecord&)>& on_record,
+                std::function<void(std::size_t)> scanned = {})
+      : begin_(bytes.data()), p_(bytes.data()), end_(bytes.data() + bytes.size()), on_record_(on_record),
+        scanned_(std::move(scanned)) {
     record_.file_ = path.string();
     record_.table_ = table;
   }
@@ -160,6 +212,10 @@ class RecordScanner {
         read_record();
         on_record_(record_);
         ++record_.index_;
+        if (scanned_ && static_cast<std::size_t>(p_ - begin_) >= next_scanned_) {
+          scanned_(static_cast<std::size_t>(p_ - begin_));
+          next_scanned_ = static_cast<std::size_t>(p_ - begin_) + kScannedStepBytes;
+        }
         ws();
         const char c = next("',' or ']' after a record");
         if (c == ']') break;
@@ -207,16 +263,33 @@ class RecordScanner {
       if (peek() != '"') syntax("expected a member name");
       if (record_.used_ == record_.fields_.size()) record_.fields_.emplace_back();
       auto& slot = record_.fields_[record_.used_++];
-      read_string(slot.first);
+      read_name(slot);
       ws();
       if (next("':'") != ':') syntax("expected ':' after a member name");
       ws();
-      read_field(slot.second);
+      read_field(slot.value);
       ws();
       const char c = next("',' or '}'");
       if (c == '}') return;
       if (c != ',') syntax("expected ',' or '}' in a record");
     }
+  }
+
+  // Member names repeat record after record in the same slots: when the slot's name was
+  // read without escapes (so its bytes are the file's) and the file repeats it, it is
+  // compared in place rather than decoded and copied again.
+  void read_name(FlatRecord::Field& slot) {
+    const std::size_t n = slot.name.size();
+    if (slot.name_is_raw && n > 0 && static_cast<std::size_t>(end_ - p_) > n + 1 && p_[n + 1] == '"') {
+      // A byte loop: names are short, and a memcmp call each was 8% of the load.
+      std::size_t k = 0;
+      while (k < n && p_[1 + k] == slot.name[k]) ++k;
+      if (k == n) {
+        p_ += n + 2;
+        return;
+      }
+    }
+    slot.name_is_raw = read_string(slot.name);
   }
 
   void read_field(FieldValue& v) {
@@ -285,27 +358,55 @@ class RecordScanner {
 
   void read_number(double& d, std::int64_t& i, bool& is_int) {
     const char* start = p_;
-    if (peek() == '-') ++p_;
+    const bool negative = peek() == '-';
+    if (negative) ++p_;
+    // The digits' value as they go by (exact while there are at most 19 of them), for
+    // the fast paths below.
+    std::uint64_t mantissa = 0;
+    int digits = 0, fraction_digits = 0;
+    const auto take_digits = [&] {
+      const char* from = p_;
+      for (; p_ < end_ && *p_ >= '0' && *p_ <= '9'; ++p_) mantissa = mantissa * 10 + static_cast<unsigned>(*p_ - '0');
+      return static_cast<int>(p_ - from);
+    };
     if (peek() == '0') {
       ++p_;
+      digits = 1;
     } else if (peek() >= '1' && peek() <= '9') {
-      while (p_ < end_ && *p_ >= '0' && *p_ <= '9') ++p_;
+      digits = take_digits();
     } else {
       syntax(p_ == end_ ? "unexpected end of file (truncated?)" : "invalid value");
     }
     is_int = true;
+    bool exponent = false;
     if (peek() == '.') {
       is_int = false;
       ++p_;
       if (!(peek() >= '0' && peek() <= '9')) syntax("a digit must follow '.'");
-      while (p_ < end_ && *p_ >= '0' && *p_ <= '9') ++p_;
+      fraction_digits = take_digits();
+      digits += fraction_digits;
     }
     if (peek() == 'e' || peek() == 'E') {
       is_int = false;
+      exponent = true;
       ++p_;
       if (peek() == '+' || peek() == '-') ++p_;
       if (!(peek() >= '0' && peek() <= '9')) syntax("a digit must follow the exponent");
       while (p_ < end_ && *p_ >= '0' && *p_ <= '9') ++p_;
+    }
+    if (is_int && digits <= 18) {  // < 10^18: fits an int64 either sign
+      i = negative ? -static_cast<std::int64_t>(mantissa) : static_cast<std::int64_t>(mantissa);
+      d = static_cast<double>(i);
+      return;
+    }
+    // Clinger's fast path: a mantissa below 2^53 and a power of ten up to 10^22 are both
+    // exact doubles, so their quotient rounded once by the division is the correctly
+    // rounded value, as from_chars would give. Covers most of nuScenes' coordinates and
+    // sizes; the 16-17 digit quaternion components mostly take from_chars.
+    if (!is_int && !exponent && digits <= 19 && mantissa <= (std::uint64_t{1} << 53) && fraction_digits <= 22) {
+      d = static_cast<double>(mantissa) / kPowersOfTen[static_cast<std::size_t>(fraction_digits)];
+      if (negative) d = -d;
+      return;
     }
     if (is_int) {
       const auto r = std::from_chars(start, p_, i);
@@ -327,24 +428,24 @@ class RecordScanner {
     }
   }
 
-  void read_string(std::string& out) {
+  // Returns whether `out` holds the file's bytes as they are (no escape was decoded).
+  bool read_string(std::string& out) {
     ++p_;  // opening quote
     out.clear();
     const char* run = p_;
+    bool raw = true;
     for (;;) {
+      p_ = skip_plain(p_, end_);
       if (p_ >= end_) syntax("unexpected end of file (truncated?) inside a string");
       const char c = *p_;
       if (c == '"') {
         out.append(run, p_);
         ++p_;
-        return;
+        return raw;
       }
+      raw = false;
       if (static_cast<unsigned char>(c) < 0x20) syntax("control character inside a string");
-      if (c != '\\') {
-        ++p_;
-        continue;
-      }
-      out.append(run, p_);
+      out.append(run, p_);  // c is a backslash
       ++p_;
       const char e = next("an escape");
       switch (e) {
@@ -433,6 +534,8 @@ class RecordScanner {
   const char* p_;
   const char* end_;
   const std::function<void(const FlatRecord&)>& on_record_;
+  std::function<void(std::size_t)> scanned_;
+  std::size_t next_scanned_ = kScannedStepBytes;
   FlatRecord record_;
   std::string scratch_;
 };
@@ -445,17 +548,10 @@ void parse_json_records(std::string_view bytes, const std::filesystem::path& pat
 
 void read_json_records(const std::filesystem::path& path, const std::string& table,
                        const std::function<void(const FlatRecord&)>& on_record) {
-  // One read into a buffer of the file's size (io::read_file goes through a
-  // stringstream, which for 500 MB means several reallocations and a copy).
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) io::read_file(path);  // throws its message
-  std::string bytes(std::filesystem::file_size(path), '\0');
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) io::read_file(path);
-  const std::size_t got = std::fread(bytes.data(), 1, bytes.size(), f);
-  std::fclose(f);
-  if (got != bytes.size()) throw InputError(located(path.string(), "read failed"));
-  parse_json_records(bytes, path, table, on_record);
+  MappedFile file(path);
+  RecordScanner(file.bytes(), path, table, on_record,
+                [&file](std::size_t offset) { file.release_before(offset); })
+      .run();
 }
 
 }  // namespace covernet::data::nuscenes

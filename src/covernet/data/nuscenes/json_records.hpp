@@ -1,9 +1,11 @@
 #pragma once
 // Streams a nuScenes table file — a JSON array of flat records — one record at a time:
-// no DOM of trainval's ~500 MB sample_annotation.json is ever built. A dedicated scanner
-// (strict RFC 8259 grammar; numbers through std::from_chars, so correctly rounded like
-// any conforming parser) rather than nlohmann's SAX interface, which measured ~10x
-// slower on these files. A record's fields may be scalars or arrays of scalars;
+// no DOM of trainval's ~500 MB sample_annotation.json is ever built, and the file is
+// memory-mapped with the pages already scanned handed back (mapped_file.hpp), so only a
+// few MB of it are resident at any time. A dedicated scanner (strict RFC 8259 grammar;
+// numbers correctly rounded like any conforming parser: Clinger's exact fast path where
+// it applies, std::from_chars elsewhere) rather than nlohmann's SAX interface, which
+// measured ~10x slower on these files. A record's fields may be scalars or arrays of scalars;
 // anything nested deeper is validated and kept as "other" (present but unreadable as a
 // value). Every error names the file, the table, the record (index and token when it
 // has one) and the field; syntax errors also the byte offset.
@@ -12,6 +14,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -49,6 +52,8 @@ class FlatRecord {
   double number(std::string_view key) const;               // required finite number
   std::int64_t integer(std::string_view key) const;        // required integer
   std::vector<double> numbers(std::string_view key, std::size_t size) const;  // finite
+  // The same without a copy (no allocation per field): valid until the next record.
+  std::span<const double> number_span(std::string_view key, std::size_t size) const;
   std::vector<std::string> strings(std::string_view key) const;
 
   // "<file>: <table> record <i> (token <t>)" — the location prefix for messages.
@@ -59,7 +64,12 @@ class FlatRecord {
   friend class RecordScanner;
   const FieldValue& require(std::string_view key) const;
 
-  std::vector<std::pair<std::string, FieldValue>> fields_;  // slots reused record to record
+  struct Field {
+    std::string name;
+    FieldValue value;
+    bool name_is_raw = false;  // `name` is the file's bytes (read without escapes)
+  };
+  std::vector<Field> fields_;  // slots reused record to record
   std::size_t used_ = 0;
   std::size_t index_ = 0;
   std::string file_, table_;

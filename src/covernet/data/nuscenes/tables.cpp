@@ -37,6 +37,20 @@ TableFile table_file(const fs::path& dir, const std::string& table) {
   return f;
 }
 
+// Fewer bytes than any valid sample_annotation record takes: its three tokens, three
+// arrays of numbers and member names come to ~190 (nuScenes' own records are ~440).
+constexpr std::size_t kMinAnnotationBytes = 160;
+
+// Room for every record of `f` if each takes at least `min_record_bytes`. Reserving it up
+// front spares trainval's big vectors their growth copies (and the fresh pages each copy
+// faults in); capacity never touched is never resident, so the over-estimate (~2.7x for
+// nuScenes) costs address space only. A smaller file of records just grows as before.
+std::size_t capacity_for(const TableFile& f, std::size_t min_record_bytes) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(f.path, ec);
+  return ec ? 0 : static_cast<std::size_t>(bytes) / min_record_bytes + 1;
+}
+
 template <typename Record>
 TokenIndex index_tokens(const TableFile& f, const std::vector<Record>& records) {
   std::vector<Token> tokens;
@@ -68,6 +82,17 @@ RecordIndex resolve(const TableFile& f, std::size_t index, const Token& record_t
                                  ", which is not in " + target_table + ".json"));
   }
   return *found;
+}
+
+// Resolves records[i]'s prev or next link (either may be empty). Tables list a chain's
+// records in order, so the link is usually the record at `guess` (i - 1 or i + 1): tested
+// before the hash lookup, which at trainval's size is a cache miss.
+template <typename Record>
+RecordIndex resolve_neighbour(const TableFile& f, const std::vector<Record>& records, std::size_t i,
+                              const char* field, const std::optional<Token>& target, const TokenIndex& index,
+                              std::size_t guess) {
+  if (target && guess < records.size() && records[guess].token == *target) return static_cast<RecordIndex>(guess);
+  return resolve(f, i, records[i].token, field, target, index, f.table.c_str(), Link::kMayBeEmpty);
 }
 
 // A record's links to the two ends of its chain in a table read after its own: a
@@ -104,7 +129,7 @@ class Timer {
 
 template <std::size_t N>
 std::array<double, N> fixed(const FlatRecord& r, const char* key) {
-  const std::vector<double> v = r.numbers(key, N);
+  const std::span<const double> v = r.number_span(key, N);
   std::array<double, N> a{};
   std::copy(v.begin(), v.end(), a.begin());
   return a;
@@ -299,8 +324,8 @@ void TablesLoader::link_samples(const TableFile& f, const std::vector<SampleLink
     SampleRecord& s = t_.sample[i];
     s.scene = resolve(f, i, s.token, "scene_token", links[i][0], t_.scene_index_, "scene",
                       Link::kRequired);
-    s.prev = resolve(f, i, s.token, "prev", links[i][1], t_.sample_index_, "sample", Link::kMayBeEmpty);
-    s.next = resolve(f, i, s.token, "next", links[i][2], t_.sample_index_, "sample", Link::kMayBeEmpty);
+    s.prev = resolve_neighbour(f, t_.sample, i, "prev", links[i][1], t_.sample_index_, i - 1);
+    s.next = resolve_neighbour(f, t_.sample, i, "next", links[i][2], t_.sample_index_, i + 1);
   }
 }
 
@@ -342,6 +367,8 @@ void TablesLoader::read_annotation() {
   const TableFile& f = annotation_file_;
   Timer timer(show_progress_, f);
   std::vector<AnnotationLinks> links;
+  links.reserve(capacity_for(f, kMinAnnotationBytes));
+  t_.sample_annotation.reserve(links.capacity());
   read_json_records(f.path, f.table, [&](const FlatRecord& r) {
     AnnotationRecord a;
     a.token = r.token("token");
@@ -371,10 +398,8 @@ void TablesLoader::read_annotation() {
 
 void TablesLoader::link_annotation(std::size_t i, const AnnotationLinks& links) {
   AnnotationRecord& a = t_.sample_annotation[i];
-  a.prev = resolve(annotation_file_, i, a.token, "prev", links[0], t_.annotation_index_,
-                   "sample_annotation", Link::kMayBeEmpty);
-  a.next = resolve(annotation_file_, i, a.token, "next", links[1], t_.annotation_index_,
-                   "sample_annotation", Link::kMayBeEmpty);
+  a.prev = resolve_neighbour(annotation_file_, t_.sample_annotation, i, "prev", links[0], t_.annotation_index_, i - 1);
+  a.next = resolve_neighbour(annotation_file_, t_.sample_annotation, i, "next", links[1], t_.annotation_index_, i + 1);
 }
 
 // The devkit walks prev/next and trusts them: a link to another agent would mix two

@@ -1,25 +1,32 @@
 #include "covernet/data/nuscenes/token.hpp"
 
+#include <array>
 #include <cstring>
 
 namespace covernet::data::nuscenes {
 
 namespace {
-int hex_value(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
+// Hex digit -> value, anything else -> 0xFF. A lookup per digit: the branchy version was
+// a tenth of trainval's load (five tokens per annotation).
+constexpr std::array<std::uint8_t, 256> kHexValue = [] {
+  std::array<std::uint8_t, 256> t{};
+  t.fill(0xFF);
+  for (int c = 0; c < 10; ++c) t['0' + c] = static_cast<std::uint8_t>(c);
+  for (int c = 0; c < 6; ++c) t['a' + c] = t['A' + c] = static_cast<std::uint8_t>(10 + c);
+  return t;
+}();
 }  // namespace
 
 std::optional<Token> Token::parse(std::string_view text) {
   if (text.size() != 32) return std::nullopt;
   Token t;
+  // An early exit per byte (always predicted) rather than one test at the end, which
+  // GCC 12 vectorized into slower code that spilled every byte to the stack.
   for (std::size_t i = 0; i < 16; ++i) {
-    const int hi = hex_value(text[2 * i]), lo = hex_value(text[2 * i + 1]);
-    if (hi < 0 || lo < 0) return std::nullopt;
-    t.bytes[i] = static_cast<std::uint8_t>(hi * 16 + lo);
+    const std::uint8_t hi = kHexValue[static_cast<unsigned char>(text[2 * i])];
+    const std::uint8_t lo = kHexValue[static_cast<unsigned char>(text[2 * i + 1])];
+    if ((hi | lo) & 0xF0) return std::nullopt;
+    t.bytes[i] = static_cast<std::uint8_t>((hi << 4) | lo);
   }
   return t;
 }

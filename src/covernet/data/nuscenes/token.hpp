@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <span>
 #include <string>
@@ -24,7 +25,15 @@ struct Token {
   std::string str() const;
 
   friend auto operator<=>(const Token&, const Token&) = default;
-  friend bool operator==(const Token&, const Token&) = default;
+  // Two 8-byte compares: the defaulted one called memcmp, several times per annotation.
+  friend bool operator==(const Token& a, const Token& b) {
+    std::uint64_t a0, a1, b0, b1;
+    std::memcpy(&a0, a.bytes.data(), 8);
+    std::memcpy(&a1, a.bytes.data() + 8, 8);
+    std::memcpy(&b0, b.bytes.data(), 8);
+    std::memcpy(&b1, b.bytes.data() + 8, 8);
+    return ((a0 ^ b0) | (a1 ^ b1)) == 0;
+  }
 };
 
 // The index of a record in its table; kNoRecord for an empty link ("" in prev/next).
