@@ -8,6 +8,7 @@
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/train/checkpoint.hpp"
+#include "covernet/train/memory_plan.hpp"
 #include "../support/test_paths.hpp"
 #include "tiny_model.hpp"
 
@@ -236,6 +237,49 @@ TEST(Trainer, GradientAccumulationEqualsOneLargeBatch) {
     bad.accumulation_steps = 3;
     EXPECT_NE(bad.validate().find("accumulation_steps = 3: must divide batch_size = 8"), std::string::npos);
   }
+}
+
+// A step that does not fit memory_limit_gb is split into micro-batches (the same steps
+// as accumulation_steps given by hand), and one that cannot fit even in micro-batches of
+// one sample is refused before any training, naming the batch, raster and memory.
+TEST(Trainer, AStepOverTheMemoryLimitIsSplitOrRefused) {
+  TrainConfig c = testing::tiny_config();
+  c.model.backbone = config::Backbone::kTiny;  // what the estimate counts (the test model is smaller still)
+  c.batch_size = 8;
+  c.epochs = 1;
+  const auto inputs = tiny_inputs();
+  const RunOptions options = run(false);
+  torch::manual_seed(c.seed);
+  const StepMemory step = estimate_step_memory(*testing::make_tiny_model(c.model), 0, c, torch::Device(torch::kCPU),
+                                               c.batch_size, options.prefetch_batches);
+  // Between what micro-batches of 4 and whole batches of 8 need.
+  TrainConfig limited = c;
+  limited.memory_limit_gb = (step.needed(4) + step.needed(8)) / 2.0 / kUsableFraction / 1e9;
+  std::vector<torch::Tensor> split, by_hand;
+  const auto dir = covernet::testing::temp_dir("train_memory_split");
+  train_on(limited, inputs, dir, options, quiet(0, &split));
+  EXPECT_EQ(read_log(dir).back().at("accumulation_steps"), 2);
+  EXPECT_NEAR(read_log(dir).back().at("memory_estimate_gb").get<double>(), step.needed(4) / 1e9, 1e-12);
+  TrainConfig explicit_steps = c;
+  explicit_steps.accumulation_steps = 2;
+  train_on(explicit_steps, inputs, covernet::testing::temp_dir("train_memory_by_hand"), options, quiet(0, &by_hand));
+  expect_bitwise_equal(split, by_hand);
+
+  TrainConfig tiny_limit = c;
+  tiny_limit.memory_limit_gb = step.needed(1) / 2.0 / 1e9;
+  const auto refused_dir = covernet::testing::temp_dir("train_memory_refused");
+  const std::string e = error_of([&] { train_on(tiny_limit, inputs, refused_dir, options, quiet()); });
+  EXPECT_NE(e.find("batch_size = 8 of 32 x 32 rasters, tiny on cpu: one step needs an estimated"), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("(memory_limit_gb)"), std::string::npos) << e;
+  EXPECT_NE(e.find("Even micro-batches of 1 sample need"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(refused_dir / "last.pt"));
+
+  TrainConfig refuse = limited;
+  refuse.fit_memory = config::MemoryFit::kRefuse;
+  const std::string r =
+      error_of([&] { train_on(refuse, inputs, covernet::testing::temp_dir("train_memory_refuse"), options, quiet()); });
+  EXPECT_NE(r.find("accumulation_steps = 2 (micro-batches of 4"), std::string::npos) << r;
 }
 
 // bf16 autocast on the CPU (what a GPU run uses, testable here): it trains, the loss

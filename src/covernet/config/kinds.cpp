@@ -13,6 +13,8 @@ constexpr std::array<Spelling<Backbone>, 4> kBackbones{{{Backbone::kResNet18, "r
 constexpr std::array<Spelling<Optimizer>, 2> kOptimizers{{{Optimizer::kSgd, "sgd"}, {Optimizer::kAdam, "adam"}}};
 constexpr std::array<Spelling<MixedPrecision>, 3> kMixedPrecisions{
     {{MixedPrecision::kNone, "none"}, {MixedPrecision::kBf16, "bf16"}, {MixedPrecision::kFp16, "fp16"}}};
+constexpr std::array<Spelling<MemoryFit>, 3> kMemoryFits{
+    {{MemoryFit::kMicroBatches, "micro_batches"}, {MemoryFit::kRefuse, "refuse"}, {MemoryFit::kOff, "off"}}};
 constexpr std::array<Spelling<DataSource>, 2> kDataSources{
     {{DataSource::kSynth, "synth"}, {DataSource::kNuScenes, "nuscenes"}}};
 constexpr std::array<Spelling<SetKind>, 3> kSetKinds{
@@ -34,6 +36,8 @@ template <>
 std::span<const Spelling<Optimizer>> spellings() { return kOptimizers; }
 template <>
 std::span<const Spelling<MixedPrecision>> spellings() { return kMixedPrecisions; }
+template <>
+std::span<const Spelling<MemoryFit>> spellings() { return kMemoryFits; }
 template <>
 std::span<const Spelling<DataSource>> spellings() { return kDataSources; }
 template <>

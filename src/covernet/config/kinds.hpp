@@ -21,6 +21,9 @@ enum class Optimizer { kSgd, kAdam };
 // Mixed precision of a training step (train/device.hpp): none (float32), bf16 autocast,
 // or fp16 autocast with a dynamic loss scale.
 enum class MixedPrecision { kNone, kBf16, kFp16 };
+// What training does when its estimated step memory exceeds what the device has
+// (train/memory_plan.hpp): split the batch into more micro-batches, refuse, or not check.
+enum class MemoryFit { kMicroBatches, kRefuse, kOff };
 // Where an experiment's data come from: the built-in synthetic world or a dataroot.
 enum class DataSource { kSynth, kNuScenes };
 // The trajectory-set families of paper §3.2-3.3.
@@ -46,6 +49,8 @@ template <>
 std::span<const Spelling<Optimizer>> spellings();
 template <>
 std::span<const Spelling<MixedPrecision>> spellings();
+template <>
+std::span<const Spelling<MemoryFit>> spellings();
 template <>
 std::span<const Spelling<DataSource>> spellings();
 template <>

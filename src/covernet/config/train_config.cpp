@@ -73,6 +73,9 @@ std::string TrainConfig::validate_optimisation() const {
     return bad("accumulation_steps", std::to_string(accumulation_steps),
                "must divide batch_size = " + std::to_string(batch_size) + " (equal micro-batches)");
   }
+  if (!(memory_limit_gb >= 0.0)) {
+    return bad("memory_limit_gb", std::to_string(memory_limit_gb), "must be >= 0 (0: what the device has available)");
+  }
   return "";
 }
 
@@ -160,6 +163,8 @@ void read_train_fields(ObjectReader& top, TrainConfig& c) {
   top.integer("accumulation_steps", c.accumulation_steps);
   top.boolean("channels_last", c.channels_last);
   top.boolean("cudnn_benchmark", c.cudnn_benchmark);
+  top.number("memory_limit_gb", c.memory_limit_gb, 0.0);
+  top.enumeration("fit_memory", c.fit_memory);
 }
 
 TrainConfig parse_train_config(const json& j, const std::string& where) {
@@ -211,7 +216,9 @@ json to_json(const TrainConfig& c) {
           {"mixed_precision", name(c.mixed_precision)},
           {"accumulation_steps", c.accumulation_steps},
           {"channels_last", c.channels_last},
-          {"cudnn_benchmark", c.cudnn_benchmark}};
+          {"cudnn_benchmark", c.cudnn_benchmark},
+          {"memory_limit_gb", c.memory_limit_gb},
+          {"fit_memory", name(c.fit_memory)}};
 }
 
 double learning_rate(const TrainConfig& config, int epoch) {

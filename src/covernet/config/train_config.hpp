@@ -53,6 +53,12 @@ struct TrainConfig {
   int accumulation_steps = 1;
   bool channels_last = false;    // images and conv weights in NHWC
   bool cudnn_benchmark = false;  // cuDNN picks its fastest algorithms (CUDA only)
+  // Memory (docs/training.md "Memory"): before the first step the trainer estimates one
+  // step's memory on its device and, when it exceeds memory_limit_gb (0: what the device
+  // has available then), splits each batch into more micro-batches (fit_memory
+  // micro_batches), refuses (refuse), or does not check (off).
+  double memory_limit_gb = 0.0;
+  MemoryFit fit_memory = MemoryFit::kMicroBatches;
 
   // The rules of the optimisation and schedule fields: "<field> = <value>: <rule>", empty
   // when valid (the field spelt as in the file: "optimizer.lr").

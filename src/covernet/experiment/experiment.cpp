@@ -658,6 +658,8 @@ config::TrainConfig Experiment::train_config(const ModelEntry& m, const Run& run
 json hashed_training(json training) {
   training.erase("device");
   training.erase("cudnn_benchmark");
+  training.erase("memory_limit_gb");  // where it runs: the micro-batches follow the machine
+  training.erase("fit_memory");
   if (training.value("mixed_precision", "none") == "none") training.erase("mixed_precision");
   if (training.value("accumulation_steps", 1) == 1) training.erase("accumulation_steps");
   if (!training.value("channels_last", false)) training.erase("channels_last");

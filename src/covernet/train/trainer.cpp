@@ -23,6 +23,7 @@
 #include "covernet/io/json_file.hpp"
 #include "covernet/train/checkpoint.hpp"
 #include "covernet/train/device.hpp"
+#include "covernet/train/memory_plan.hpp"
 
 namespace covernet::train {
 
@@ -185,7 +186,10 @@ void load_model_weights(Payload& p, torch::nn::Module& model, const std::string&
 // fields added since it was written.
 json resume_identity(const json& config, const std::string& where) {
   json full = to_json(parse_train_config(config, where + ": config"));
-  for (const char* key : {"epochs", "threads", "loader_threads", "device", "cudnn_benchmark"}) full.erase(key);
+  for (const char* key :
+       {"epochs", "threads", "loader_threads", "device", "cudnn_benchmark", "memory_limit_gb", "fit_memory"}) {
+    full.erase(key);
+  }
   return full;
 }
 
@@ -305,6 +309,7 @@ struct Run {
   std::unique_ptr<torch::optim::Optimizer> optimizer;
   torch::Device device{torch::kCPU};
   LossScaler scaler;  // fp16 only
+  MemoryPlan memory;  // the step's micro-batches: memory.accumulation_steps of memory.micro_batch
   RunState state;
   std::int64_t steps_this_call = 0;
   Clock::time_point start = Clock::now();
@@ -363,6 +368,29 @@ void place_model(Run& run) {
   if (run.config.channels_last) to_channels_last(*run.net);
 }
 
+// fc2's outputs (the set size, or MTP's modes x (2T + 1)): the head's share of the
+// activations; 0 for a model without fc2.
+std::int64_t head_outputs(const torch::nn::Module& net) {
+  for (const auto& p : net.named_parameters(/*recurse=*/true)) {
+    if (p.key() == "fc2.bias") return p.value().numel();
+  }
+  return 0;
+}
+
+// Whether the step fits the device's memory, in how many micro-batches (memory_plan.hpp).
+void plan_step_memory(Run& run, const AvailableMemory& available) {
+  const TrainConfig& c = run.config;
+  const int rank_batch = c.batch_size / run.env().world_size;
+  const StepMemory step =
+      estimate_step_memory(*run.net, head_outputs(*run.net), c, run.device, rank_batch, run.options.prefetch_batches);
+  const std::string what = "batch_size = " + std::to_string(c.batch_size) +
+                           (run.env().world_size > 1 ? " (" + std::to_string(rank_batch) + " per rank)" : "") +
+                           " of " + std::to_string(c.model.input_rows) + " x " + std::to_string(c.model.input_cols) +
+                           " rasters, " + std::string(config::name(c.model.backbone)) + " on " + run.device.str();
+  run.memory = plan_memory(step, rank_batch, c.accumulation_steps, available, c.fit_memory, what);
+  if (run.options.show_progress && run.main) std::cerr << "covernet train: memory: " << run.memory.summary << "\n";
+}
+
 // Model, optimizer and run state from RUN_DIR's newest good checkpoint. False when there
 // is none (a fresh run).
 bool resume_from_checkpoint(Run& run) {
@@ -376,8 +404,8 @@ bool resume_from_checkpoint(Run& run) {
           first_difference(resume_identity(p.meta.at("config"), where), resume_identity(run.config_json, "this run"));
       !d.empty()) {
     throw InputError(located(where, "the config differs from the checkpoint's in '" + d +
-                                        "' (only epochs, thread counts, device and cudnn_benchmark may change on "
-                                        "resume; use a new RUN_DIR)"));
+                                        "' (only epochs, thread counts, device, cudnn_benchmark, memory_limit_gb and "
+                                        "fit_memory may change on resume; use a new RUN_DIR)"));
   }
   if (p.meta.value("world_size", 1) != run.env().world_size) {
     std::cerr << "covernet train: resuming a run of world size " << p.meta.value("world_size", 1) << " with "
@@ -414,8 +442,13 @@ void start_run(Run& run, const fs::path& run_dir) {
   run.device = resolve_device(run.config.device, "device", run.env().local_rank);
   check_speed_options(run.config.mixed_precision, run.device);
   set_cudnn_benchmark(run.config.cudnn_benchmark);
+  // Measured before the model exists, so that its weights are counted once (in the plan).
+  const AvailableMemory available = run.config.memory_limit_gb > 0.0
+                                        ? AvailableMemory{run.config.memory_limit_gb * 1e9, "memory_limit_gb"}
+                                        : available_memory(run.device);
   const ModelFactory factory = run.inputs.make_model ? run.inputs.make_model : ModelFactory(model::make_model);
   run.net = factory(run.config.model);  // initialised on the CPU: the same weights on every device
+  plan_step_memory(run, available);
   place_model(run);
   run.optimizer = make_optimizer(run.config, run.net->parameters());
   bool resumed = false;
@@ -468,7 +501,7 @@ double train_step(Run& run, Communicator& comm, Batch& batch, int epoch, double 
   }
   run.optimizer->zero_grad();
   const bool fp16 = c.mixed_precision == config::MixedPrecision::kFp16;
-  const std::int64_t parts = c.accumulation_steps, micro = n / parts;
+  const std::int64_t parts = run.memory.accumulation_steps, micro = n / parts;
   torch::Tensor loss_value = torch::zeros({1}, torch::TensorOptions().dtype(torch::kFloat32).device(run.device));
   for (std::int64_t k = 0; k < parts; ++k) {
     const auto part = [&](const torch::Tensor& t) { return parts == 1 ? t : t.narrow(0, k * micro, micro); };
@@ -597,7 +630,9 @@ void finish_epoch(Run& run, const EpochWork& work, int epoch, Clock::time_point 
                        {"loader_wait_s", work.loader.wait_s},
                        {"loader_build_s", work.loader.produce_s},
                        {"world_size", run.env().world_size},
-                       {"device", run.device.str()}};
+                       {"device", run.device.str()},
+                       {"accumulation_steps", run.memory.accumulation_steps},
+                       {"memory_estimate_gb", run.memory.needed_bytes / 1e9}};
     io::write_text_atomic(run.log_path, kept_log(run.log_path, epoch) + line.dump() + "\n");
     if (run.options.show_progress) {
       std::cerr << "epoch " << epoch + 1 << ": train loss " << fixed(train_loss, 4);
