@@ -9,10 +9,6 @@
 #include "covernet/model/activation_memory.hpp"
 #include "covernet/train/loader.hpp"
 
-#if defined(COVERNET_TORCH_CUDA) && __has_include(<cuda_runtime_api.h>)
-#include <cuda_runtime_api.h>
-#define COVERNET_HAVE_CUDA_MEMINFO 1
-#endif
 
 namespace covernet::train {
 
@@ -73,18 +69,10 @@ AvailableMemory available_host_memory() {
 }
 
 AvailableMemory available_memory(const torch::Device& device) {
+  // CUDA's free memory (cudaMemGetInfo) needs the CUDA runtime on the link line, which
+  // only a CUDA libtorch build has; until that build is tested, a GPU step is checked
+  // against memory_limit_gb only.
   if (device.is_cpu()) return available_host_memory();
-#ifdef COVERNET_HAVE_CUDA_MEMINFO
-  if (device.is_cuda()) {
-    int previous = 0;
-    std::size_t free = 0, total = 0;
-    if (cudaGetDevice(&previous) == cudaSuccess && cudaSetDevice(device.has_index() ? device.index() : 0) == cudaSuccess &&
-        cudaMemGetInfo(&free, &total) == cudaSuccess) {
-      cudaSetDevice(previous);
-      return {static_cast<double>(free), "cudaMemGetInfo"};
-    }
-  }
-#endif
   return {};
 }
 

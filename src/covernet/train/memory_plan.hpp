@@ -23,7 +23,7 @@ namespace covernet::train {
 // What a device has free; bytes 0 when it cannot be told.
 struct AvailableMemory {
   double bytes = 0.0;
-  std::string source;  // "MemAvailable", "cgroup memory.max", "cudaMemGetInfo", "memory_limit_gb"
+  std::string source;  // "MemAvailable", "cgroup memory limit", "memory_limit_gb"
 };
 
 // /proc/meminfo's MemAvailable in bytes (nullopt when the text has none).
@@ -35,8 +35,8 @@ std::optional<double> cgroup_headroom_bytes(std::string_view limit, std::string_
 // The host's: the smaller of MemAvailable and the process's cgroup headroom (the kernel
 // kills a container at its cgroup limit however much the machine has free).
 AvailableMemory available_host_memory();
-// The device's: the host's for the CPU; CUDA's free memory where this libtorch has CUDA
-// (bytes 0 otherwise).
+// The device's: the host's for the CPU; unknown (bytes 0) for CUDA, where the step is
+// checked against memory_limit_gb only (not yet cudaMemGetInfo).
 AvailableMemory available_memory(const torch::Device& device);
 
 // One step's estimate on `device` for `net` under `config`, per rank.
