@@ -1,11 +1,11 @@
 # The Python package `covernet` (docs/python.md): the extension covernet._covernet
-# (pybind11) over covernet::trajset and covernet::eval, and the pure-Python layer that
-# gives it the devkit's names and shapes. The package is assembled in
+# (pybind11) over covernet::trajset, covernet::eval, covernet::data and covernet::raster,
+# and the pure-Python layer that gives it Python names and the devkit's shapes. The package is assembled in
 # <build>/python/covernet, so that PYTHONPATH=<build>/python imports it; the `python`
 # install component puts it into the interpreter's dist-packages (scripts/install-python).
 
-pybind11_add_module(_covernet MODULE bindings.cpp)
-target_link_libraries(_covernet PRIVATE covernet::trajset covernet::eval)
+pybind11_add_module(_covernet MODULE bindings.cpp bindings_nuscenes.cpp bindings_raster.cpp)
+target_link_libraries(_covernet PRIVATE covernet::trajset covernet::eval covernet::data covernet::raster)
 set_target_properties(_covernet PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/covernet)
 
 # The module libraries are static; a shared object can take them in only when they are
@@ -31,8 +31,14 @@ function(covernet_python_make_pic target)
 endfunction()
 covernet_python_make_pic(covernet::trajset)
 covernet_python_make_pic(covernet::eval)
+covernet_python_make_pic(covernet::data)
+covernet_python_make_pic(covernet::raster)
 
-set(covernet_python_files __init__.py trajset.py metrics.py __init__.pyi trajset.pyi metrics.pyi py.typed)
+set(covernet_python_files
+    __init__.py trajset.py metrics.py nuscenes.py raster.py
+    __init__.pyi trajset.pyi metrics.pyi nuscenes.pyi raster.pyi py.typed
+    devkit/__init__.py devkit/helper.py devkit/input_representation.py
+    devkit/__init__.pyi devkit/helper.pyi devkit/input_representation.pyi)
 foreach(file IN LISTS covernet_python_files)
   configure_file(covernet/${file} ${CMAKE_CURRENT_BINARY_DIR}/covernet/${file} COPYONLY)
 endforeach()
@@ -42,9 +48,12 @@ endforeach()
 set(COVERNET_PYTHON_INSTALL_DIR
     "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
     CACHE STRING "Where the package is installed, relative to CMAKE_INSTALL_PREFIX (or absolute)")
-list(TRANSFORM covernet_python_files PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/covernet/)
 install(TARGETS _covernet LIBRARY DESTINATION ${COVERNET_PYTHON_INSTALL_DIR}/covernet COMPONENT python)
-install(FILES ${covernet_python_files} DESTINATION ${COVERNET_PYTHON_INSTALL_DIR}/covernet COMPONENT python)
+foreach(file IN LISTS covernet_python_files)
+  get_filename_component(subdir ${file} DIRECTORY)  # "" or "devkit"
+  install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/covernet/${file}
+          DESTINATION ${COVERNET_PYTHON_INSTALL_DIR}/covernet/${subdir} COMPONENT python)
+endforeach()
 
 # tests/python: pytest on the assembled package, with the CLI to compare against.
 if(COVERNET_BUILD_TESTS)

@@ -1,6 +1,8 @@
 // covernet._covernet: the CPython extension under the `covernet` package
 // (docs/python.md). It converts numpy arrays to the library's values and back and leaves
-// names, shapes and defaults to the pure-Python layer (covernet/trajset.py, metrics.py).
+// names, shapes and defaults to the pure-Python layer (covernet/*.py). This file holds the
+// module, its error translation and the trajset and metrics parts; the nuScenes and raster
+// parts are bindings_nuscenes.cpp and bindings_raster.cpp (bindings.hpp).
 //
 // Conventions:
 // - Trajectory sets are float32 [K, T, 2], C order, as TrajectorySet holds them. Arrays
@@ -28,6 +30,7 @@
 #include <utility>
 #include <vector>
 
+#include "bindings.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/eval/metrics.hpp"
 #include "covernet/trajset/coverage.hpp"
@@ -47,23 +50,9 @@ namespace {
 using covernet::InputError;
 using covernet::located;
 using namespace covernet::trajset;
-
-// A library error about a path that does not exist: raised as FileNotFoundError.
-struct MissingFile : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-// Runs `read` on `path`; an InputError while `path` does not exist is a missing file.
-template <class F>
-auto reading(const std::string& path, F&& read) {
-  try {
-    return read();
-  } catch (const InputError& e) {
-    std::error_code ec;
-    if (!fs::exists(path, ec)) throw MissingFile(e.what());
-    throw;
-  }
-}
+using covernet_python::MissingFile;
+using covernet_python::owning_array;
+using covernet_python::reading;
 
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
@@ -106,15 +95,6 @@ Metric to_metric(const std::string& name) {
   const auto metric = parse_metric(name);
   if (!metric) throw InputError("metric: '" + name + "' is not one of max, mean, rms");
   return *metric;
-}
-
-// A 1-d numpy array that owns `values` (no copy).
-template <class T>
-py::array_t<T> owning_array(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
-  if (values.empty()) return py::array_t<T>(shape);
-  auto* owner = new std::vector<T>(std::move(values));
-  py::capsule base(owner, [](void* p) { delete static_cast<std::vector<T>*>(p); });
-  return py::array_t<T>(shape, owner->data(), base);
 }
 
 // [K, T, 2] float32 owning the set's buffer (no copy).
@@ -280,7 +260,7 @@ py::array_t<double> min_over_top_modes(const DoubleArray& metric, const DoubleAr
 }  // namespace
 
 PYBIND11_MODULE(_covernet, m) {
-  m.doc() = "covernet's C++ core (covernet::trajset, covernet::eval); use the covernet package.";
+  m.doc() = "covernet's C++ core (trajset, eval, data, raster); use the covernet package.";
 
   py::register_exception_translator([](std::exception_ptr error) {
     try {
@@ -444,4 +424,7 @@ PYBIND11_MODULE(_covernet, m) {
       py::arg("trajs"), py::arg("ground_truth"), "[N, T, 2] x [N, T, 2] -> [N]: eval::final_distances per row.");
   m.def("min_over_top_modes", &min_over_top_modes, py::arg("metric_results"), py::arg("mode_probabilities"),
         "[B, M] x [B, M] -> [B, M]: eval::min_over_top_modes per row.");
+
+  covernet_python::bind_nuscenes(m);
+  covernet_python::bind_raster(m);
 }

@@ -1,18 +1,25 @@
-"""covernet: CoverNet trajectory sets and the nuScenes prediction metrics from Python.
+"""covernet: CoverNet trajectory sets, nuScenes data, input rasters and the prediction
+metrics from Python.
 
-The C++ core (covernet::trajset, covernet::eval) behind numpy arrays; see docs/python.md.
+The C++ core (covernet::trajset, eval, data, raster) behind numpy arrays; see docs/python.md.
 
 - :mod:`covernet.trajset`: read sets, the greedy fixed cover, coverage, and the
   state-dependent sets (:class:`~covernet.trajset.DynamicSet`,
   :class:`~covernet.trajset.SpeedConditionedSet`) in the CLI's JSON format.
 - :mod:`covernet.metrics`: the nuScenes devkit's metric functions, under its names and
   shapes (``min_ade_k``, ``min_fde_k``, ``miss_rate_top_k``, ...).
+- :mod:`covernet.nuscenes`: a loaded dataroot (:class:`~covernet.nuscenes.Dataroot`), the
+  prediction splits, agent samples with the devkit's NaN rules, split futures.
+- :mod:`covernet.raster`: the CoverNet input raster
+  (:class:`~covernet.raster.Rasterizer`), one token or a batch on C++ threads.
+- :mod:`covernet.devkit` (imported on its own): the devkit's ``NuScenes``,
+  ``PredictHelper`` and ``InputRepresentation`` under their names.
 
 Bad input raises ``ValueError`` with the message the ``covernet`` CLI prints for it; a
 missing file raises ``FileNotFoundError``.
 """
 
-from covernet import metrics, trajset
+from covernet import metrics, nuscenes, raster, trajset
 
-__all__ = ["metrics", "trajset"]
+__all__ = ["metrics", "nuscenes", "raster", "trajset"]
 __version__ = "0.1.0"

@@ -1,4 +1,4 @@
-from covernet import metrics as metrics, trajset as trajset
+from covernet import metrics as metrics, nuscenes as nuscenes, raster as raster, trajset as trajset
 
-__all__ = ["metrics", "trajset"]
+__all__ = ["metrics", "nuscenes", "raster", "trajset"]
 __version__: str

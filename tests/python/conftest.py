@@ -59,3 +59,39 @@ def data(cli: Cli, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def futures(data: Path) -> np.ndarray:
     return np.load(data / "futures.npy")
+
+
+# ---- nuScenes data ------------------------------------------------------------------
+
+
+def shared_data() -> Path:
+    """../shared/data beside the repository (COVERNET_SHARED_DATA overrides), as the C++
+    tests find it (tests/support/test_paths.hpp)."""
+    env = os.environ.get("COVERNET_SHARED_DATA")
+    return Path(env) if env else Path(__file__).resolve().parents[3] / "shared" / "data"
+
+
+def require_shared(relative: str) -> Path:
+    path = shared_data() / relative
+    if not path.exists():
+        pytest.skip(f"shared data absent: {path} (tests that need ../shared/data skip without it)")
+    return path
+
+
+@pytest.fixture(scope="session")
+def mini_root() -> Path:
+    """The real nuScenes v1.0-mini dataroot of ../shared/data (read in place)."""
+    return require_shared("nuscenes-mini-real")
+
+
+@pytest.fixture(scope="session")
+def mini(mini_root: Path):
+    from covernet import nuscenes
+
+    return nuscenes.Dataroot(mini_root, "v1.0-mini")
+
+
+@pytest.fixture(scope="session")
+def mini_val(mini) -> list:
+    return mini.split("mini_val")
+
