@@ -97,3 +97,12 @@ if(COVERNET_BUILD_PYTHON)
   endif()
   add_subdirectory(python)
 endif()
+
+# Installing the C++ library (docs/library.md): `cmake --install <build> --component library`
+# puts the module libraries, their public headers, the CMake package (find_package(covernet),
+# covernet::<module>) and covernet.pc under the prefix; `--component cli` adds bin/covernet.
+# tests/install builds a consumer project against such an install.
+covernet_install()
+if(COVERNET_BUILD_TESTS)
+  add_subdirectory(tests/install)
+endif()
