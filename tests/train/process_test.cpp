@@ -158,6 +158,7 @@ TEST(Distributed, TwoProcessesEndEqualToOneOnTheSameGlobalBatch) {
   const std::string log = text(dir / "two" / "log.jsonl");
   EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 2);
   EXPECT_NE(log.find("\"world_size\":2"), std::string::npos);
+  EXPECT_NE(log.find("\"process_group\":\"gloo\""), std::string::npos);  // a CPU run: Gloo in any build
 }
 
 }  // namespace

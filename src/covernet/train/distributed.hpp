@@ -1,7 +1,9 @@
 #pragma once
-// Data parallelism over processes with PyTorch's own c10d engine (ProcessGroupGloo; a
-// TCPStore at MASTER_ADDR:MASTER_PORT for the rendezvous), configured by the environment
-// variables torchrun sets: RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT.
+// Data parallelism over processes with PyTorch's own c10d engine (a TCPStore at
+// MASTER_ADDR:MASTER_PORT for the rendezvous), configured by the environment variables
+// torchrun sets: RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT, LOCAL_RANK. The process group
+// is ProcessGroupNCCL when the process trains on CUDA and this libtorch has NCCL (a CMake
+// check, src/covernet/train/CMakeLists.txt), ProcessGroupGloo otherwise.
 
 #include <cstdint>
 #include <memory>
@@ -19,12 +21,17 @@ using config::DistributedEnv;  // config/distributed_env.hpp: the CLI reads it f
 // The collectives the trainer needs. With world_size 1 every call is a no-op.
 class Communicator {
  public:
-  explicit Communicator(const DistributedEnv& env);
+  // `device`: where the trainer's model lives (NCCL for CUDA where there is NCCL).
+  explicit Communicator(const DistributedEnv& env, const torch::Device& device = torch::Device(torch::kCPU));
   ~Communicator();
   Communicator(const Communicator&) = delete;
   Communicator& operator=(const Communicator&) = delete;
 
   const DistributedEnv& env() const { return env_; }
+  // "nccl", "gloo", or "none" for a world of one.
+  const std::string& backend() const { return backend_; }
+  // The backend a process group on `device` gets in this build.
+  static const char* backend_for(const torch::Device& device);
   // In place: each tensor becomes the mean over ranks (one flattened all-reduce, SUM then
   // divided by the world size). All tensors float32, contiguous.
   void allreduce_mean(const std::vector<torch::Tensor>& tensors);
@@ -35,6 +42,7 @@ class Communicator {
  private:
   struct Impl;
   DistributedEnv env_;
+  std::string backend_;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -630,6 +630,7 @@ void finish_epoch(Run& run, const EpochWork& work, int epoch, Clock::time_point 
                        {"loader_wait_s", work.loader.wait_s},
                        {"loader_build_s", work.loader.produce_s},
                        {"world_size", run.env().world_size},
+                       {"process_group", run.env().world_size > 1 ? Communicator::backend_for(run.device) : "none"},
                        {"device", run.device.str()},
                        {"accumulation_steps", run.memory.accumulation_steps},
                        {"memory_estimate_gb", run.memory.needed_bytes / 1e9}};
@@ -682,7 +683,7 @@ TrainResult train_on(const TrainConfig& config, const TrainInputs& inputs, const
   start_run(run, run_dir);
   if (run.state.epoch >= config.epochs) return run.finish();
 
-  Communicator comm(options.distributed);
+  Communicator comm(options.distributed, run.device);
   {
     torch::NoGradGuard no_grad;
     std::vector<torch::Tensor> params = run.net->parameters(), buffers = run.net->buffers();
