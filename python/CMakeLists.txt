@@ -4,8 +4,8 @@
 # <build>/python/covernet, so that PYTHONPATH=<build>/python imports it; the `python`
 # install component puts it into the interpreter's dist-packages (scripts/install-python).
 
-pybind11_add_module(_covernet MODULE bindings.cpp bindings_nuscenes.cpp bindings_raster.cpp)
-target_link_libraries(_covernet PRIVATE covernet::trajset covernet::eval covernet::data covernet::raster)
+pybind11_add_module(_covernet MODULE bindings.cpp bindings_nuscenes.cpp bindings_raster.cpp bindings_predict.cpp)
+target_link_libraries(_covernet PRIVATE covernet::trajset covernet::eval covernet::predict covernet::data covernet::raster)
 set_target_properties(_covernet PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/covernet)
 
 # The module libraries are static; a shared object can take them in only when they are
@@ -35,10 +35,12 @@ covernet_python_make_pic(covernet::data)
 covernet_python_make_pic(covernet::raster)
 
 set(covernet_python_files
-    __init__.py trajset.py metrics.py nuscenes.py raster.py
-    __init__.pyi trajset.pyi metrics.pyi nuscenes.pyi raster.pyi py.typed
+    __init__.py trajset.py metrics.py nuscenes.py raster.py physics.py torch.py
+    __init__.pyi trajset.pyi metrics.pyi nuscenes.pyi raster.pyi physics.pyi torch.pyi py.typed
     devkit/__init__.py devkit/helper.py devkit/input_representation.py
-    devkit/__init__.pyi devkit/helper.pyi devkit/input_representation.pyi)
+    devkit/data_classes.py devkit/physics.py devkit/metrics.py
+    devkit/__init__.pyi devkit/helper.pyi devkit/input_representation.pyi
+    devkit/data_classes.pyi devkit/physics.pyi devkit/metrics.pyi)
 foreach(file IN LISTS covernet_python_files)
   configure_file(covernet/${file} ${CMAKE_CURRENT_BINARY_DIR}/covernet/${file} COPYONLY)
 endforeach()

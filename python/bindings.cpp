@@ -427,4 +427,5 @@ PYBIND11_MODULE(_covernet, m) {
 
   covernet_python::bind_nuscenes(m);
   covernet_python::bind_raster(m);
+  covernet_python::bind_predict(m);
 }

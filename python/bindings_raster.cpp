@@ -1,6 +1,6 @@
 // covernet._covernet, the raster part (covernet.raster): the CoverNet input raster of
 // agent tokens over a loaded dataroot, one at a time or a batch on C++ threads into one
-// caller's uint8 array [N, H, W, 3].
+// caller's uint8 array [N, H, W, 3] (or float32 [N, 3, H, W] / 255, the trainer's layout).
 //
 // A batch renders each token into a per-thread buffer and copies it into its slice of the
 // caller's array, as raster/batch.cpp fills its rasters.npy: the rasterizer goes over the
@@ -68,10 +68,12 @@ int thread_count(int threads, std::size_t n) {
   return std::max(1, std::min<int>(wanted, static_cast<int>(std::max<std::size_t>(1, n))));
 }
 
-// Renders tokens[i] into out + i * image_bytes for every i on `threads` threads; the
-// first error stops the others and is rethrown (which token failed is in its message).
-void render_batch_into(const raster::Rasterizer& r, const std::vector<std::string>& tokens, std::uint8_t* out,
-                       std::size_t image_bytes, int threads) {
+// Renders tokens[i] into a per-thread buffer and hands it to store(i, buffer) for every i
+// on `threads` threads; the first error stops the others and is rethrown (which token
+// failed is in its message).
+template <class Store>
+void render_batch_each(const raster::Rasterizer& r, const std::vector<std::string>& tokens, std::size_t image_bytes,
+                       int threads, const Store& store) {
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
@@ -81,7 +83,7 @@ void render_batch_into(const raster::Rasterizer& r, const std::vector<std::strin
     for (std::size_t i = next++; i < tokens.size() && !failed; i = next++) {
       try {
         r.render_into(tokens[i], buffer);
-        std::memcpy(out + i * image_bytes, buffer.data(), image_bytes);
+        store(i, buffer);
       } catch (...) {
         std::lock_guard lock(error_mutex);
         if (!error) error = std::current_exception();
@@ -94,6 +96,27 @@ void render_batch_into(const raster::Rasterizer& r, const std::vector<std::strin
   work();  // the calling thread is one of them
   for (auto& th : pool) th.join();
   if (error) std::rethrow_exception(error);
+}
+
+// Renders tokens[i] into out + i * image_bytes.
+void render_batch_into(const raster::Rasterizer& r, const std::vector<std::string>& tokens, std::uint8_t* out,
+                       std::size_t image_bytes, int threads) {
+  render_batch_each(r, tokens, image_bytes, threads, [&](std::size_t i, const std::vector<std::uint8_t>& rgb) {
+    std::memcpy(out + i * image_bytes, rgb.data(), image_bytes);
+  });
+}
+
+// Renders tokens[i] as float32 CHW in [0, 1] into out + i * 3 * plane: each byte / 255 in
+// float, channels first, the arithmetic of the C++ trainer's train::rgb_to_chw
+// (train/loader.cpp; that library needs libtorch, so the loop is repeated here).
+void render_batch_chw_into(const raster::Rasterizer& r, const std::vector<std::string>& tokens, float* out,
+                           std::size_t plane, int threads) {
+  render_batch_each(r, tokens, plane * 3, threads, [&](std::size_t i, const std::vector<std::uint8_t>& rgb) {
+    float* chw = out + i * 3 * plane;
+    for (std::size_t p = 0; p < plane; ++p) {
+      for (std::size_t c = 0; c < 3; ++c) chw[c * plane + p] = static_cast<float>(rgb[p * 3 + c]) / 255.0f;
+    }
+  });
 }
 
 }  // namespace
@@ -160,6 +183,29 @@ void bind_raster(py::module_& m) {
           },
           py::arg("tokens"), py::arg("out"), py::arg("threads"),
           "Fills out[i] with the raster of tokens[i] on `threads` threads (0: all cores).")
+      .def(
+          "render_batch_chw",
+          [](const PyRasterizer& r, const std::vector<std::string>& tokens, py::array out, int threads) {
+            const raster::RasterOptions& p = r.rasterizer.params();
+            const std::vector<py::ssize_t> want{static_cast<py::ssize_t>(tokens.size()), 3, p.rows(), p.cols()};
+            if (!py::isinstance<py::array_t<float>>(out) || out.ndim() != 4 ||
+                !std::equal(want.begin(), want.end(), out.shape()) ||
+                !(out.flags() & py::array::c_style) || !out.writeable()) {
+              throw InputError("out: expected a writeable C-contiguous float32 array of shape (" +
+                               std::to_string(want[0]) + ", 3, " + std::to_string(want[2]) + ", " +
+                               std::to_string(want[3]) + ")");
+            }
+            const int n_threads = thread_count(threads, tokens.size());
+            auto* data = static_cast<float*>(out.mutable_data());
+            const std::size_t plane = static_cast<std::size_t>(p.rows()) * p.cols();
+            py::gil_scoped_release release;
+            reading_files([&] {
+              render_batch_chw_into(r.rasterizer, tokens, data, plane, n_threads);
+              return 0;
+            });
+          },
+          py::arg("tokens"), py::arg("out"), py::arg("threads"),
+          "Fills out[i] with the raster of tokens[i] as float32 [3, rows, cols] / 255 on `threads` threads.")
       .def(
           "load_maps",
           [](const PyRasterizer& r, const std::vector<std::string>& tokens) {

@@ -1,4 +1,5 @@
-from covernet import metrics as metrics, nuscenes as nuscenes, raster as raster, trajset as trajset
+from covernet import (metrics as metrics, nuscenes as nuscenes, physics as physics, raster as raster,
+                      trajset as trajset)
 
-__all__ = ["metrics", "nuscenes", "raster", "trajset"]
+__all__ = ["metrics", "nuscenes", "physics", "raster", "trajset"]
 __version__: str

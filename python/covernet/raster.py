@@ -109,6 +109,21 @@ class Rasterizer:
         self._impl.render_batch(tokens, out, int(threads))
         return out
 
+    def render_batch_chw(self, tokens: Sequence[str], *, threads: int = 0,
+                         out: Optional[np.ndarray] = None) -> np.ndarray:
+        """The rasters of ``tokens`` as a model takes them: float32 [N, 3, rows, cols], each
+        byte / 255 (in float32), channels first: the C++ trainer's input layout
+        (train/loader.cpp ``rgb_to_chw``). Drawn and converted on ``threads`` C++ threads
+        straight into ``out`` (float32, C-contiguous, writeable) or a new array, as
+        :meth:`render_batch`; ``out[i]`` equals ``render(tokens[i]).transpose(2, 0, 1) /
+        np.float32(255)``."""
+        tokens = [str(t) for t in tokens]
+        rows, cols, _ = self.shape
+        if out is None:
+            out = np.empty((len(tokens), 3, rows, cols), dtype=np.float32)
+        self._impl.render_batch_chw(tokens, out, int(threads))
+        return out
+
     def load_maps(self, tokens: Sequence[str]) -> int:
         """Loads and indexes now the maps that ``tokens`` are on (otherwise the first
         render on each map does), so that later renders time only drawing. Returns the

@@ -108,6 +108,25 @@ def test_render_batch_rejects_an_array_it_cannot_fill(mini, mini_val):
         r.render_batch(mini_val[:2], threads=-1)
 
 
+def test_render_batch_chw_is_the_trainers_layout(mini, mini_val):
+    r = raster.Rasterizer(mini, resolution_m=0.25)
+    rgb = r.render_batch(mini_val[:3], threads=2)
+    chw = r.render_batch_chw(mini_val[:3], threads=2)
+    assert chw.dtype == np.float32 and chw.shape == (3, 3, 200, 200)
+    # Channels first, each byte / 255 in float32 (train/loader.cpp rgb_to_chw).
+    assert np.array_equal(chw, rgb.transpose(0, 3, 1, 2).astype(np.float32) / np.float32(255))
+    assert np.array_equal(np.rint(chw * 255).astype(np.uint8), rgb.transpose(0, 3, 1, 2))
+    big = np.zeros((5, 3, 200, 200), dtype=np.float32)
+    assert r.render_batch_chw(mini_val[:3], out=big[1:4]) is not None and np.array_equal(big[1:4], chw)
+    assert not big[0].any() and not big[4].any()
+    for bad in (np.zeros((3, 200, 200, 3), dtype=np.float32), np.zeros((3, 3, 200, 200), dtype=np.float64)):
+        with pytest.raises(ValueError, match="out: expected a writeable C-contiguous float32 array"):
+            r.render_batch_chw(mini_val[:3], out=bad)
+    bad_token = "0" * 32 + "_" + "1" * 32
+    with pytest.raises(ValueError, match=bad_token):
+        r.render_batch_chw(mini_val[:2] + [bad_token], threads=2)
+
+
 def test_a_bad_token_stops_the_batch_with_its_message(mini, mini_val):
     bad = "0" * 32 + "_" + "1" * 32
     r = raster.Rasterizer(mini)
