@@ -11,11 +11,17 @@
 //     held-out futures, each at its own speed: coverage_of_dynamic_set against the old
 //     way (the set materialised once per trajectory, as nearest_in_dynamic_set did), the
 //     old way timed on a sample and scaled to all.
+//  5. The joint hybrid against the paper's order and the fixed cover (--joint-only).
+//  6. The speed-conditioned builders (speed_conditioned_set.hpp: one fixed cover or
+//     joint hybrid per speed bin) on 20k and 200k candidates at epsilon 2, against the
+//     fixed cover of the same candidates in the same run: seconds, bins, elements per
+//     candidate's own bin (mean, max) (--speed-only).
 // Candidates are plausible vehicle futures from the built-in kinematic sampler.
 // A plain program rather than Google Benchmark: the figures that matter are a
 // comparison with an external process and per-case peak memory.
 //
-// Usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--joint-only] [--reference PATH/setcover_ref.py]
+// Usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--joint-only] [--speed-only]
+//                      [--reference PATH/setcover_ref.py]
 //                      [--python PYTHON]
 
 #include <sys/resource.h>
@@ -38,6 +44,7 @@
 #include "covernet/trajset/coverage.hpp"
 #include "covernet/trajset/detail/joint_cover.hpp"
 #include "covernet/trajset/detail/neighbor_index.hpp"
+#include "covernet/trajset/speed_conditioned_set.hpp"
 #include "covernet/trajset/detail/profile_cover.hpp"
 #include "covernet/trajset/detail/profile_table.hpp"
 #include "covernet/trajset/dynamic_set.hpp"
@@ -268,6 +275,46 @@ void joint_hybrid_section(const std::vector<std::size_t>& sizes) {
   }
 }
 
+// Section 6: the speed-conditioned builders against the fixed cover, same candidates.
+void speed_section(const std::vector<std::size_t>& sizes) {
+  const std::vector<ControlProfile> profiles = make_control_profiles(ControlGridOptions{});
+  constexpr double kEps = 2.0;
+  for (std::size_t n : sizes) {
+    CandidateSamplerOptions sampler;
+    sampler.count = n;
+    sampler.seed = 2020;
+    const SampledCandidates sampled = sample_candidates(sampler);
+    const std::vector<float> speeds = speeds_from_states(sampled.states, n, "states");
+    std::printf("\n== speed-conditioned sets vs the fixed cover, %zu candidates, epsilon %.1f ==\n", n, kEps);
+    std::printf("%-13s %6s %10s %14s %10s\n", "set", "bins", "seconds", "mean per agent", "max");
+    FixedCoverOptions fixed;
+    fixed.epsilon_m = kEps;
+    fixed.show_progress = false;
+    const FixedCoverResult all_fixed = greedy_cover(sampled.futures, fixed);
+    std::printf("%-13s %6d %9.2fs %14zu %10zu\n", "fixed", 1, all_fixed.seconds, all_fixed.chosen.size(),
+                all_fixed.chosen.size());
+    for (const BinFamily family : {BinFamily::kFixed, BinFamily::kHybrid}) {
+      SpeedConditionedOptions options;
+      options.family = family;
+      options.epsilon_m = kEps;
+      options.show_progress = false;
+      const auto start = std::chrono::steady_clock::now();
+      const SpeedConditionedSet set = build_speed_conditioned_set(sampled.futures, speeds, profiles, options);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      double total = 0.0;
+      std::size_t largest = 0;
+      for (const float v : speeds) {
+        const std::size_t k = set.size_at(v);
+        total += static_cast<double>(k);
+        largest = std::max(largest, k);
+      }
+      std::printf("%-13s %6zu %9.2fs %14.0f %10zu\n",
+                  family == BinFamily::kFixed ? "speed_fixed" : "speed_hybrid", set.bins.size(), seconds,
+                  total / static_cast<double>(n), largest);
+    }
+  }
+}
+
 // Section 4: coverage of a hybrid set at each held-out trajectory's speed.
 void state_coverage_section() {
   constexpr std::size_t kCandidates = 20000, kHeldOut = 10000, kOldWaySample = 500;
@@ -336,6 +383,7 @@ int main(int argc, char** argv) {
   bool dynamic_only = false;  // section 3 alone
   bool coverage_only = false;  // section 4 alone
   bool joint_only = false;     // section 5 alone
+  bool speed_only = false;     // section 6 alone
   fs::path script = fs::path(COVERNET_SHARED_DATA) / ".." / "bench" / "setcover_ref.py";
   std::string python = "/usr/bin/python3";
   for (int i = 1; i < argc; ++i) {
@@ -346,10 +394,11 @@ int main(int argc, char** argv) {
     else if (arg == "--dynamic-only") dynamic_only = true;
     else if (arg == "--coverage-only") coverage_only = true;
     else if (arg == "--joint-only") joint_only = true;
+    else if (arg == "--speed-only") speed_only = true;
     else if (arg == "--reference" && i + 1 < argc) script = argv[++i];
     else if (arg == "--python" && i + 1 < argc) python = argv[++i];
     else {
-      std::cerr << "usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--joint-only]"
+      std::cerr << "usage: trajset_bench [--quick] [--dynamic-only] [--coverage-only] [--joint-only] [--speed-only]"
                    " [--reference setcover_ref.py] [--python PY]\n";
       return 2;
     }
@@ -369,6 +418,10 @@ int main(int argc, char** argv) {
     joint_hybrid_section(joint_sizes);
     return 0;
   }
+  if (speed_only) {
+    speed_section(joint_sizes);
+    return 0;
+  }
   if (fs::exists(script)) {
     compare_with_reference(python, script, 5000);
   } else {
@@ -385,5 +438,6 @@ int main(int argc, char** argv) {
   dynamic_hybrid_section();
   state_coverage_section();
   joint_hybrid_section(joint_sizes);
+  speed_section(joint_sizes);
   return 0;
 }
