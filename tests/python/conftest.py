@@ -4,6 +4,8 @@ inputs it wrote, so that the package's results can be compared with the CLI's.""
 import json
 import os
 import subprocess
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -95,3 +97,45 @@ def mini(mini_root: Path):
 def mini_val(mini) -> list:
     return mini.split("mini_val")
 
+
+
+def ticks_inside_calls(call, *, min_inside_s: float = 0.3, max_calls: int = 200) -> tuple[int, float]:
+    """Whether `call` releases the GIL: a Python thread appends a tick every millisecond
+    while `call` runs again and again, until the calls' interiors (each call's span less
+    a fifth at either end) add up to `min_inside_s`. Returns (ticks inside the interiors,
+    their total seconds). A call that holds the GIL gets 0 ticks however long it runs; one
+    that releases it gets one about every few milliseconds of interior. Repeating the call
+    instead of asserting that one call is slow enough keeps the test independent of the
+    machine's speed and load."""
+    ticks: list[float] = []
+    stop = threading.Event()
+
+    def tick():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    thread = threading.Thread(target=tick)
+    thread.start()
+    spans = []
+    try:
+        time.sleep(0.01)
+        for _ in range(max_calls):
+            start = time.perf_counter()
+            call()
+            end = time.perf_counter()
+            margin = 0.2 * (end - start)
+            spans.append((start + margin, end - margin))
+            if sum(b - a for a, b in spans) >= min_inside_s:
+                break
+    finally:
+        stop.set()
+        thread.join()
+    inside = sum(1 for t in ticks if any(a < t < b for a, b in spans))
+    return inside, sum(b - a for a, b in spans)
+
+
+@pytest.fixture
+def gil_probe():
+    """ticks_inside_calls, for the tests that check a call releases the GIL."""
+    return ticks_inside_calls

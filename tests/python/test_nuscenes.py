@@ -5,8 +5,6 @@ states, arithmetic on the table records, the devkit's reference values, and the 
 import errno
 import gc
 import json
-import threading
-import time
 
 import numpy as np
 import pytest
@@ -201,28 +199,7 @@ def test_missing_table_file_is_file_not_found(mini_root, tmp_path):
     assert str(tmp_path / "v1.0-mini") in str(error.value)
 
 
-def test_loading_releases_the_gil(mini_root):
-    # A Python thread ticks while the tables load: it could not if the GIL were held. The
-    # load is short (~0.1 s), so on a busy machine the ticker may simply not be scheduled
-    # in one try; a held GIL would fail every try.
-    def ticks_inside_one_load():
-        ticks = []
-        stop = threading.Event()
-
-        def tick():
-            while not stop.is_set():
-                ticks.append(time.perf_counter())
-                time.sleep(0.001)
-
-        thread = threading.Thread(target=tick)
-        thread.start()
-        time.sleep(0.01)
-        start = time.perf_counter()
-        nuscenes.Dataroot(mini_root, "v1.0-mini")
-        end = time.perf_counter()
-        stop.set()
-        thread.join()
-        assert end - start > 0.02, "the load was too quick to tell"
-        return [t for t in ticks if start + 0.2 * (end - start) < t < end - 0.2 * (end - start)]
-
-    assert any(ticks_inside_one_load() for _ in range(5)), "no Python thread ran during any of 5 loads"
+def test_loading_releases_the_gil(mini_root, gil_probe):
+    # A Python thread ticks while the tables load: it could not if the GIL were held.
+    inside, seconds = gil_probe(lambda: nuscenes.Dataroot(mini_root, "v1.0-mini"))
+    assert inside > 0, f"no Python thread ran during {seconds:.3f} s of loading"

@@ -3,8 +3,6 @@ byte on both paths and both fades, the devkit's reference rasters pixel for pixe
 facts of the picture (the target agent's colour and place, the image size)."""
 
 import gc
-import threading
-import time
 
 import numpy as np
 import pytest
@@ -160,28 +158,11 @@ def test_the_rasterizer_keeps_its_tables(mini_root, mini_val):
     assert r.load_maps(mini_val) == len(maps) >= 1
 
 
-def test_render_batch_releases_the_gil(mini, mini_val):
+def test_render_batch_releases_the_gil(mini, mini_val, gil_probe):
     r = raster.Rasterizer(mini, devkit_parity=True)
     r.load_maps(mini_val)
-    ticks = []
-    stop = threading.Event()
-
-    def tick():
-        while not stop.is_set():
-            ticks.append(time.perf_counter())
-            time.sleep(0.001)
-
-    thread = threading.Thread(target=tick)
-    thread.start()
-    time.sleep(0.01)
-    start = time.perf_counter()
-    r.render_batch(mini_val, threads=1)
-    end = time.perf_counter()
-    stop.set()
-    thread.join()
-    inside = [t for t in ticks if start + 0.2 * (end - start) < t < end - 0.2 * (end - start)]
-    assert end - start > 0.02, "the batch was too quick to tell"
-    assert inside, f"no Python thread ran during a {end - start:.3f} s batch"
+    inside, seconds = gil_probe(lambda: r.render_batch(mini_val, threads=1))
+    assert inside > 0, f"no Python thread ran during {seconds:.3f} s of batches"
 
 
 def test_the_four_paths_draw_differently(cli_rasters):

@@ -1,8 +1,6 @@
 """covernet.trajset: hand-computed cases and the CLI's own outputs, bit for bit."""
 
 import errno
-import threading
-import time
 
 import numpy as np
 import pytest
@@ -106,29 +104,12 @@ def test_read_set_round_trip_zero_copy(tmp_path):
         trajset.read_set(tmp_path / "s.txt")
 
 
-def test_calls_release_the_gil():
+def test_calls_release_the_gil(gil_probe):
     # A Python thread keeps running while the cover runs: it could not if the GIL were held.
     rng = np.random.default_rng(0)
     candidates = rng.normal(size=(6000, 12, 2)).astype(np.float32) * 10
-    ticks = []
-    stop = threading.Event()
-
-    def tick():
-        while not stop.is_set():
-            ticks.append(time.perf_counter())
-            time.sleep(0.001)
-
-    thread = threading.Thread(target=tick)
-    thread.start()
-    time.sleep(0.01)
-    start = time.perf_counter()
-    trajset.coverage(candidates, candidates, [1.0], metric="mean")
-    end = time.perf_counter()
-    stop.set()
-    thread.join()
-    inside = [t for t in ticks if start + 0.2 * (end - start) < t < end - 0.2 * (end - start)]
-    assert end - start > 0.02, "the call was too quick to tell"
-    assert inside, f"no Python thread ran during a {end - start:.3f} s call"
+    inside, seconds = gil_probe(lambda: trajset.coverage(candidates, candidates, [1.0], metric="mean"))
+    assert inside > 0, f"no Python thread ran during {seconds:.3f} s of coverage"
 
 
 # ---- against the CLI ----------------------------------------------------------------
