@@ -4,6 +4,7 @@ inputs it wrote, so that the package's results can be compared with the CLI's.""
 import json
 import os
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -139,3 +140,16 @@ def ticks_inside_calls(call, *, min_inside_s: float = 0.3, max_calls: int = 200)
 def gil_probe():
     """ticks_inside_calls, for the tests that check a call releases the GIL."""
     return ticks_inside_calls
+
+
+def devkit_on_path() -> None:
+    """Puts the nuScenes devkit (COVERNET_DEVKIT: its python-sdk folder) and the shared
+    shims it imports (../shared/tools/devkit/shims) on sys.path; skips the test when
+    COVERNET_DEVKIT is not set."""
+    root = os.environ.get("COVERNET_DEVKIT")
+    if not root:
+        pytest.skip("COVERNET_DEVKIT (the devkit's python-sdk folder) is not set")
+    shims = Path(__file__).resolve().parents[3] / "shared" / "tools" / "devkit" / "shims"
+    for path in (str(shims), root):
+        if path not in sys.path:
+            sys.path.insert(0, path)

@@ -3,15 +3,12 @@ reference outputs of ../shared/data/reference and, when COVERNET_DEVKIT points a
 devkit's python-sdk folder, against the devkit itself on the same dataroot."""
 
 import importlib
-import os
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from conftest import require_shared
+from conftest import devkit_on_path, require_shared
 from covernet import devkit
 
 
@@ -97,13 +94,7 @@ def test_what_is_not_drawn_says_so(helper, mini_val):
 
 
 def _devkit():
-    root = os.environ.get("COVERNET_DEVKIT")
-    if not root:
-        pytest.skip("COVERNET_DEVKIT (the devkit's python-sdk folder) is not set")
-    shims = Path(__file__).resolve().parents[3] / "shared" / "tools" / "devkit" / "shims"
-    for path in (str(shims), root):
-        if path not in sys.path:
-            sys.path.insert(0, path)
+    devkit_on_path()
     try:
         return (importlib.import_module("nuscenes"), importlib.import_module("nuscenes.prediction"),
                 importlib.import_module("nuscenes.prediction.input_representation.static_layers"),

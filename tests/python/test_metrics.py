@@ -2,14 +2,12 @@
 COVERNET_DEVKIT points at the devkit's python-sdk folder) the nuScenes devkit itself."""
 
 import importlib
-import os
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from covernet import metrics
+from conftest import devkit_on_path
 
 # Ground truth (0, 0), (0, 1); mode 0 is 5 m off at both points (3-4-5), mode 1 is on it
 # at the first point and 2 m off at the last.
@@ -102,13 +100,7 @@ def test_bad_input():
 
 
 def _devkit_metrics():
-    root = os.environ.get("COVERNET_DEVKIT")
-    if not root:
-        pytest.skip("COVERNET_DEVKIT (the devkit's python-sdk folder) is not set")
-    shims = Path(__file__).resolve().parents[3] / "shared" / "tools" / "devkit" / "shims"
-    for path in (str(shims), root):
-        if path not in sys.path:
-            sys.path.insert(0, path)
+    devkit_on_path()
     try:
         return importlib.import_module("nuscenes.eval.prediction.metrics")
     except ImportError as error:
