@@ -1,4 +1,4 @@
-#include "covernet/eval/smoothing_spline.hpp"
+#include "covernet/eval/detail/smoothing_spline.hpp"
 
 #include <gtest/gtest.h>
 

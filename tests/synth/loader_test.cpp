@@ -16,7 +16,7 @@
 #include "covernet/data/nuscenes/tables.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/synth/dataroot.hpp"
-#include "covernet/synth/map_expansion.hpp"
+#include "covernet/synth/detail/map_expansion.hpp"
 
 namespace covernet::synth {
 namespace {

@@ -1,4 +1,4 @@
-#include "covernet/synth/token.hpp"
+#include "covernet/synth/detail/token.hpp"
 
 #include <gtest/gtest.h>
 

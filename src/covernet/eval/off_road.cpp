@@ -6,7 +6,7 @@
 #include <utility>
 
 #include "covernet/core/error.hpp"
-#include "covernet/eval/smoothing_spline.hpp"
+#include "covernet/eval/detail/smoothing_spline.hpp"
 
 namespace covernet::eval {
 

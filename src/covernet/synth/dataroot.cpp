@@ -13,10 +13,10 @@
 #include "covernet/core/progress.hpp"
 #include "covernet/geometry/quaternion.hpp"
 #include "covernet/io/atomic_file.hpp"
-#include "covernet/synth/map_expansion.hpp"
-#include "covernet/synth/overview_png.hpp"
+#include "covernet/synth/detail/map_expansion.hpp"
+#include "covernet/synth/detail/overview_png.hpp"
 #include "covernet/core/random.hpp"
-#include "covernet/synth/token.hpp"
+#include "covernet/synth/detail/token.hpp"
 
 namespace covernet::synth {
 

@@ -1,10 +1,10 @@
-#include "covernet/synth/map_expansion.hpp"
+#include "covernet/synth/detail/map_expansion.hpp"
 
 #include <cmath>
 #include <map>
 #include <string>
 
-#include "covernet/synth/token.hpp"
+#include "covernet/synth/detail/token.hpp"
 
 namespace covernet::synth {
 

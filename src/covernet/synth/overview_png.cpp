@@ -1,4 +1,4 @@
-#include "covernet/synth/overview_png.hpp"
+#include "covernet/synth/detail/overview_png.hpp"
 
 #include <cairo.h>
 

@@ -8,6 +8,7 @@
 
 #include "covernet/core/error.hpp"
 #include "covernet/core/progress.hpp"
+#include "covernet/trajset/detail/profile_table.hpp"
 #include "covernet/trajset/detail/support.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
 
@@ -126,13 +127,7 @@ StateCoverage coverage_of_dynamic_set(const DynamicSet& set, const TrajectorySet
     throw InputError("coverage_of_dynamic_set: " + std::to_string(speeds_mps.size()) + " speeds for " +
                      std::to_string(n) + " trajectories");
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(speeds_mps[i]) || speeds_mps[i] < 0.0f) {
-      throw InputError(located("speeds", "trajectory " + std::to_string(i) + ": " +
-                                             detail::invalid_field("speed_mps", speeds_mps[i],
-                                                                   "must be finite and >= 0")));
-    }
-  }
+  detail::check_speeds(speeds_mps, "trajectory");
   set.materialise_many({});  // the model, the profiles and the fixed part, checked once
   if (set.size() == 0) throw InputError("coverage_of_dynamic_set: the set has no elements");
   if (n > 0 && trajectories.horizon() != set.horizon()) {

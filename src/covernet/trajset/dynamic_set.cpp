@@ -74,12 +74,7 @@ DynamicCoverResult prune_profiles(const TrajectorySet& candidates, std::span<con
                                   const DynamicCoverOptions& options) {
   throw_if_invalid("DynamicCoverOptions", options.validate());
   candidates.check_finite("candidates");
-  for (std::size_t i = 0; i < speeds_mps.size(); ++i) {
-    if (!std::isfinite(speeds_mps[i]) || speeds_mps[i] < 0.0f) {
-      throw InputError("speeds: candidate " + std::to_string(i) + " has speed " +
-                       std::to_string(speeds_mps[i]) + " m/s (must be finite and >= 0)");
-    }
-  }
+  detail::check_speeds(speeds_mps, "candidate");
   const detail::ProfileTable table(options.model, profiles, speeds_mps);
   const detail::CoverRelation relation =
       detail::profile_cover_relation(table, candidates, speeds_mps, options.epsilon_m, options.show_progress);

@@ -61,15 +61,6 @@ DynamicSet make_dynamic_set(const std::vector<ControlProfile>& profiles,
 
 namespace {
 
-void check_speeds(std::span<const float> speeds_mps) {
-  for (std::size_t i = 0; i < speeds_mps.size(); ++i) {
-    if (!std::isfinite(speeds_mps[i]) || speeds_mps[i] < 0.0f) {
-      throw InputError("speeds: candidate " + std::to_string(i) + " has speed " + std::to_string(speeds_mps[i]) +
-                       " m/s (must be finite and >= 0)");
-    }
-  }
-}
-
 // The paper's order from a profile cover: its profiles, then a fixed cover of the rest.
 HybridSetResult profiles_first_from(const TrajectorySet& candidates, DynamicCoverResult cover,
                                     const std::vector<ControlProfile>& profiles, const HybridSetOptions& options) {
@@ -152,7 +143,7 @@ HybridSetResult build_hybrid_set(const TrajectorySet& candidates, std::span<cons
   }
   detail::throw_if_invalid("HybridSetOptions", options.validate());
   candidates.check_finite("candidates");
-  check_speeds(speeds_mps);
+  detail::check_speeds(speeds_mps, "candidate");
   const detail::ProfileTable table(options.dynamic.model, profiles, speeds_mps);
   const detail::CoverRelation relation = detail::profile_cover_relation(
       table, candidates, speeds_mps, options.dynamic.epsilon_m, options.dynamic.show_progress);

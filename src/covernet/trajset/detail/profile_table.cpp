@@ -5,6 +5,7 @@
 #include <map>
 #include <string>
 
+#include "covernet/core/error.hpp"
 #include "covernet/trajset/detail/support.hpp"
 
 namespace covernet::trajset::detail {
@@ -37,6 +38,15 @@ void knot_trajectory_planar(const DynamicSetModel& model, const ControlProfile& 
 void check_speed(double speed_mps) {
   if (!std::isfinite(speed_mps) || speed_mps < 0.0) {
     throw InputError(invalid_field("speed_mps", speed_mps, "must be finite and >= 0"));
+  }
+}
+
+void check_speeds(std::span<const float> speeds_mps, const char* item) {
+  for (std::size_t i = 0; i < speeds_mps.size(); ++i) {
+    if (!std::isfinite(speeds_mps[i]) || speeds_mps[i] < 0.0f) {
+      throw InputError(located("speeds", std::string(item) + " " + std::to_string(i) + ": " +
+                                             invalid_field("speed_mps", speeds_mps[i], "must be finite and >= 0")));
+    }
   }
 }
 

@@ -31,6 +31,10 @@ inline void interpolate(const float* a, const float* b, float w, float* out, std
 
 // Throws InputError when `speed_mps` is negative or not finite.
 void check_speed(double speed_mps);
+// The same for every speed of a list, one per `item` ("candidate", "trajectory"): the
+// message names the list and the index, "speeds: candidate 3: speed_mps = -1: must be
+// finite and >= 0".
+void check_speeds(std::span<const float> speeds_mps, const char* item);
 
 // The knot trajectories of profiles at the knots a set of speeds needs, planar
 // (T x values, then T y values) per (profile, knot).
