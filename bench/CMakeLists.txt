@@ -21,6 +21,10 @@ if(TARGET covernet_train AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/train_bench.cpp)
   target_link_libraries(train_bench PRIVATE covernet::train covernet::model)
   target_compile_definitions(train_bench PRIVATE
     COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_executable(inference_bench inference_bench.cpp)
+  target_link_libraries(inference_bench PRIVATE covernet::train covernet::model)
+  target_compile_definitions(inference_bench PRIVATE
+    COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # OffRoadRate: the exact tiled mask against the polygon test and the devkit itself.

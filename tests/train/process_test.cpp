@@ -104,8 +104,10 @@ TEST(Faults, SigkillAtRandomMomentsThenResumeEndsWithTheSameWeights) {
 TEST(Faults, ASecondRunIntoTheSameRunDirIsRefused) {
   const auto dir = covernet::testing::temp_dir("train_lock");
   const fs::path run = dir / "run";
-  // A slow run (50 ms per raster) holds the lock for seconds.
-  const pid_t first = spawn({"--out", run.string(), "--render-delay-ms", "50", "--epochs", "3"}, {}, dir / "first");
+  // A slow run (50 ms per raster) holds the lock for minutes: it is killed below, once the
+  // second has been refused. (With 3 epochs it could finish before a second process had
+  // started on a loaded machine, and the second then ran: a flaky test.)
+  const pid_t first = spawn({"--out", run.string(), "--render-delay-ms", "50", "--epochs", "100"}, {}, dir / "first");
   ASSERT_TRUE(wait_for_lock(run, first)) << "the first run never took the lock: " << text(dir / "first.err");
   const int second = wait_for(spawn({"--out", run.string(), "--resume"}, {}, dir / "second"));
   EXPECT_EQ(second, 1);

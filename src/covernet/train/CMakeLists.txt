@@ -12,7 +12,7 @@ foreach(dep model raster)
   endif()
 endforeach()
 covernet_library(train
-  SOURCES loader.cpp checkpoint.cpp distributed.cpp device.cpp memory_plan.cpp trainer.cpp predictor.cpp train.cpp
+  SOURCES loader.cpp checkpoint.cpp distributed.cpp device.cpp memory_plan.cpp trainer.cpp predictor.cpp inference.cpp train.cpp
   DEPS ${train_deps})
 target_include_directories(covernet_train SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
 # libtorch's headers cost ~30 s per translation unit; compile them once per target.

@@ -26,7 +26,10 @@ constexpr std::uint64_t kShuffleDomain = 0x73687566;
 }  // namespace
 
 std::array<float, kStateSize> model_state(const data::AgentSample& sample) {
-  const data::ModelKinematics k = data::model_input_kinematics(sample);
+  return model_state(data::model_input_kinematics(sample));
+}
+
+std::array<float, kStateSize> model_state(const data::ModelKinematics& k) {
   return {k.speed_mps, k.acceleration_mps2, k.heading_change_rate_radps,
           k.speed_valid, k.acceleration_valid, k.heading_change_rate_valid};
 }

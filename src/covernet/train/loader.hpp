@@ -34,6 +34,7 @@ using RenderFn = std::function<void(const data::AgentSample& sample, std::span<s
 // flags). Never NaN: unknown quantities are 0 with flag 0.
 inline constexpr int kStateSize = 6;
 std::array<float, kStateSize> model_state(const data::AgentSample& sample);
+std::array<float, kStateSize> model_state(const data::ModelKinematics& kinematics);
 
 // 8-bit HWC RGB -> float32 CHW in [0, 1] (x / 255), the model's image layout.
 void rgb_to_chw(std::span<const std::uint8_t> rgb, int rows, int cols, float* chw);

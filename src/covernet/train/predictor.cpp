@@ -1,9 +1,6 @@
 // The learned Predictor: raster -> model (eval mode, no gradients) -> modes ranked by
 // probability -> global frame.
 
-#include <cmath>
-
-#include "covernet/core/error.hpp"
 #include "covernet/geometry/frames.hpp"
 #include "covernet/train/device.hpp"
 #include "covernet/train/trainer.hpp"
@@ -48,67 +45,30 @@ class LearnedPredictor final : public predict::Predictor {
       const auto s = model_state(samples[i]);
       std::copy(s.begin(), s.end(), state.begin() + i * kStateSize);
     }
-    torch::Tensor modes, probabilities;
+    std::vector<AgentModes> ranked;
     {
       torch::NoGradGuard no_grad;
       const bool was_training = model_->is_training();
       model_->eval();
-      // The model's device (a GPU for a model trained or loaded there); results back on
-      // the CPU in double.
-      const torch::Device device = device_of(*model_);
-      const model::ModelOutput output =
-          model_->forward(to_device(torch::from_blob(images.data(), {n, 3, rows_, cols_}, torch::kFloat32), device),
-                          to_device(torch::from_blob(state.data(), {n, kStateSize}, torch::kFloat32), device));
+      ranked = run_ranked(*model_, images.data(), state.data(), n, rows_, cols_, top_,
+                          [&](std::int64_t b) { return samples[static_cast<std::size_t>(b)].token(); });
       if (was_training) model_->train();
-      modes = output.modes.to(torch::kCPU, torch::kFloat64).contiguous();
-      probabilities = output.probabilities.to(torch::kCPU, torch::kFloat64).contiguous();
     }
-    if (modes.dim() != 4 || modes.size(0) != n || modes.size(3) != 2 || probabilities.dim() != 2 ||
-        probabilities.size(0) != n || probabilities.size(1) != modes.size(1)) {
-      throw std::runtime_error("model output of unexpected shape: modes " + shape(modes) + ", probabilities " +
-                               shape(probabilities) + " for a batch of " + std::to_string(n));
-    }
-    const std::int64_t m = modes.size(1), t = modes.size(2);
-    const double* mp = modes.data_ptr<double>();
-    const double* pp = probabilities.data_ptr<double>();
     out.reserve(samples.size());
-    for (std::int64_t b = 0; b < n; ++b) {
+    for (std::size_t b = 0; b < samples.size(); ++b) {
       const data::AgentSample& s = samples[b];
       const geometry::AgentFrame frame(s.position(), s.rotation);
-      std::vector<double> p(pp + b * m, pp + (b + 1) * m);
-      for (double& v : p) {
-        if (!std::isfinite(v) || v < 0.0) {
-          throw std::runtime_error(located(s.token(), "the model gave a probability that is negative or not finite"));
-        }
-      }
-      const std::vector<std::size_t> order = predict::modes_by_probability(p);
-      const std::size_t keep = std::min<std::size_t>(order.size(), static_cast<std::size_t>(top_));
       predict::Prediction pred;
       pred.instance_token = s.instance_token;
       pred.sample_token = s.sample_token;
-      double sum = 0.0;
-      for (std::size_t k = 0; k < keep; ++k) sum += p[order[k]];
-      for (std::size_t k = 0; k < keep; ++k) {
-        const std::size_t mode = order[k];
-        std::vector<geometry::Vec2> local(static_cast<std::size_t>(t));
-        for (std::int64_t i = 0; i < t; ++i) {
-          local[i] = {mp[((b * m + mode) * t + i) * 2], mp[((b * m + mode) * t + i) * 2 + 1]};
-        }
-        pred.modes.push_back(frame.to_global(local));
-        pred.probabilities.push_back(sum > 0.0 ? p[mode] / sum : 1.0 / static_cast<double>(keep));
-      }
+      for (const auto& local : ranked[b].modes) pred.modes.push_back(frame.to_global(local));
+      pred.probabilities = std::move(ranked[b].probabilities);
       out.push_back(std::move(pred));
     }
     return out;
   }
 
  private:
-  static std::string shape(const torch::Tensor& t) {
-    std::string s = "[";
-    for (std::int64_t i = 0; i < t.dim(); ++i) s += (i ? ", " : "") + std::to_string(t.size(i));
-    return s + "]";
-  }
-
   std::shared_ptr<model::TrajectoryModelImpl> model_;
   RenderFn render_;
   int rows_, cols_, top_;

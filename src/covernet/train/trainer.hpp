@@ -29,6 +29,7 @@
 #include "covernet/data/agent_sample.hpp"
 #include "covernet/model/trajectory_model.hpp"
 #include "covernet/train/distributed.hpp"
+#include "covernet/train/inference.hpp"
 #include "covernet/train/loader.hpp"
 #include "covernet/train/train.hpp"
 
@@ -84,5 +85,21 @@ std::vector<torch::Tensor> model_state_tensors(const torch::nn::Module& model);
 std::unique_ptr<predict::Predictor> make_learned_predictor(std::shared_ptr<model::TrajectoryModelImpl> model,
                                                            RenderFn render, int rows, int cols, int top,
                                                            std::string name, std::shared_ptr<void> keep_alive = {});
+
+// The model run both learned entry points share (the learned Predictor and
+// InferenceModel): images [n, 3, rows, cols] in [0, 1] and state [n, kStateSize], float32
+// on the CPU, copied to the model's device and run as the model is (the caller holds
+// eval mode and the no-grad guard); per agent the `top` most probable modes in the agent
+// frame, probabilities renormalised over them (predict::modes_by_probability's order).
+// `name_of(b)` names agent b in errors.
+std::vector<AgentModes> run_ranked(model::TrajectoryModelImpl& model, const float* images, const float* state,
+                                   std::int64_t n, int rows, int cols, int top,
+                                   const std::function<std::string(std::int64_t)>& name_of);
+
+// An InferenceModel over a model in memory (tests, a model just trained), drawn with
+// `raster`: puts the model in eval mode for good. InputError when the raster's size is not
+// the model's input size.
+InferenceModel make_inference_model(std::shared_ptr<model::TrajectoryModelImpl> model,
+                                    const raster::RasterOptions& raster);
 
 }  // namespace covernet::train
