@@ -2,9 +2,11 @@
 # (pybind11) over covernet::trajset, covernet::eval, covernet::data and covernet::raster,
 # and the pure-Python layer that gives it Python names and the devkit's shapes. The package is assembled in
 # <build>/python/covernet, so that PYTHONPATH=<build>/python imports it; the `python`
-# install component puts it into the interpreter's dist-packages (scripts/install-python).
+# install component puts it into the interpreter's dist-packages (scripts/install-python),
+# or into a wheel's staging folder (`pip install .`: python/build_backend/covernet_build.py).
 
-pybind11_add_module(_covernet MODULE bindings.cpp bindings_nuscenes.cpp bindings_raster.cpp bindings_predict.cpp)
+pybind11_add_module(_covernet MODULE bindings.cpp bindings_nuscenes.cpp bindings_raster.cpp bindings_predict.cpp
+                    bindings_eval.cpp)
 target_link_libraries(_covernet PRIVATE covernet::trajset covernet::eval covernet::predict covernet::data covernet::raster)
 set_target_properties(_covernet PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/covernet)
 
@@ -57,11 +59,12 @@ foreach(file IN LISTS covernet_python_files)
           DESTINATION ${COVERNET_PYTHON_INSTALL_DIR}/covernet/${subdir} COMPONENT python)
 endforeach()
 
-# tests/python: pytest on the assembled package, with the CLI to compare against.
+# tests/python: pytest on the assembled package, with the CLI to compare against and this
+# build folder, which test_wheel.py reuses to build a wheel with the pip backend in seconds.
 if(COVERNET_BUILD_TESTS)
   add_test(NAME python_pytest
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
   set_tests_properties(python_pytest PROPERTIES
-    TIMEOUT 300
-    ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;COVERNET_CLI=$<TARGET_FILE:covernet>")
+    TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;COVERNET_CLI=$<TARGET_FILE:covernet>;COVERNET_BUILD_DIR=${PROJECT_BINARY_DIR}")
 endif()

@@ -1,8 +1,9 @@
 // covernet._covernet: the CPython extension under the `covernet` package
 // (docs/python.md). It converts numpy arrays to the library's values and back and leaves
 // names, shapes and defaults to the pure-Python layer (covernet/*.py). This file holds the
-// module, its error translation and the trajset and metrics parts; the nuScenes and raster
-// parts are bindings_nuscenes.cpp and bindings_raster.cpp (bindings.hpp).
+// module, its error translation and the trajset and metrics parts; the nuScenes, raster,
+// prediction and whole-submission evaluation parts are bindings_nuscenes.cpp,
+// bindings_raster.cpp, bindings_predict.cpp and bindings_eval.cpp (bindings.hpp).
 //
 // Conventions:
 // - Trajectory sets are float32 [K, T, 2], C order, as TrajectorySet holds them. Arrays
@@ -428,4 +429,5 @@ PYBIND11_MODULE(_covernet, m) {
   covernet_python::bind_nuscenes(m);
   covernet_python::bind_raster(m);
   covernet_python::bind_predict(m);
+  covernet_python::bind_eval(m);
 }

@@ -1,6 +1,7 @@
 #pragma once
 // What the translation units of covernet._covernet share: the module's parts
-// (bindings_nuscenes.cpp, bindings_raster.cpp, bindings_predict.cpp, called from bindings.cpp's PYBIND11_MODULE),
+// (bindings_nuscenes.cpp, bindings_raster.cpp, bindings_predict.cpp, bindings_eval.cpp, called from
+// bindings.cpp's PYBIND11_MODULE),
 // the missing-file error and the numpy helpers every part uses the same way.
 
 #include <pybind11/numpy.h>
@@ -25,6 +26,7 @@ namespace py = pybind11;
 void bind_nuscenes(py::module_& m);
 void bind_raster(py::module_& m);
 void bind_predict(py::module_& m);
+void bind_eval(py::module_& m);
 
 // A loaded dataroot (covernet.nuscenes.Dataroot): its tables and the PredictHelper over
 // them. Shared (std::shared_ptr) by every Rasterizer made from it, so that the tables a

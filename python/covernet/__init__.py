@@ -7,7 +7,9 @@ The C++ core (covernet::trajset, eval, data, raster) behind numpy arrays; see do
   state-dependent sets (:class:`~covernet.trajset.DynamicSet`,
   :class:`~covernet.trajset.SpeedConditionedSet`) in the CLI's JSON format.
 - :mod:`covernet.metrics`: the nuScenes devkit's metric functions, under its names and
-  shapes (``min_ade_k``, ``min_fde_k``, ``miss_rate_top_k``, ...).
+  shapes (``min_ade_k``, ``min_fde_k``, ``miss_rate_top_k``, ...), and
+  :func:`~covernet.metrics.evaluate`: a whole submission scored as ``covernet evaluate``
+  scores it.
 - :mod:`covernet.physics`: the physics baselines (constant velocity and heading, the
   physics oracle) as ``covernet predict`` computes them.
 - :mod:`covernet.nuscenes`: a loaded dataroot (:class:`~covernet.nuscenes.Dataroot`), the

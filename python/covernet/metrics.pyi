@@ -1,4 +1,5 @@
-from typing import Sequence
+import os
+from typing import Any, Dict, Iterable, Mapping, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -18,3 +19,9 @@ def min_fde_k(stacked_trajs: npt.ArrayLike, stacked_ground_truth: npt.ArrayLike,
               mode_probabilities: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
 def stack_ground_truth(ground_truth: npt.ArrayLike, num_modes: int) -> npt.NDArray[np.float64]: ...
 def desired_number_of_modes(results: npt.NDArray[np.generic], k_to_report: Sequence[int]) -> npt.NDArray[np.generic]: ...
+
+DEFAULT_CONFIG: Dict[str, Any]
+
+def evaluate(submission: Union[str, os.PathLike[str], Iterable[Union[Mapping[str, Any], Any]]], dataroot: Any, *,
+             version: str = ..., config: Union[None, str, os.PathLike[str], Mapping[str, Any], Any] = ...,
+             off_road: bool = ..., threads: int = ...) -> Dict[str, Any]: ...

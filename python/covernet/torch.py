@@ -27,10 +27,12 @@
 
 from __future__ import annotations
 
+import atexit
 import os
 import queue
 import threading
 import time
+import weakref
 from typing import Any, Dict, Iterator, List, Optional, Sequence, Union
 
 import numpy as np
@@ -252,6 +254,21 @@ class RasterBatchLoader:
             self._active = None
 
 
+# Iterations whose background thread may still run. At interpreter exit a daemon thread
+# that is inside the C++ rasterizer (GIL released) is ended by the interpreter when it
+# takes the GIL back, which unwinds C++ frames that cannot be unwound and aborts the
+# process ("terminate called without an active exception"): so every live iteration is
+# stopped and joined first, by the atexit hook below (atexit runs before daemon threads
+# are ended).
+_live_epochs: "weakref.WeakSet[_Epoch]" = weakref.WeakSet()
+
+
+@atexit.register
+def _close_live_epochs() -> None:
+    for epoch in list(_live_epochs):
+        epoch.close()
+
+
 class _Epoch:
     def __init__(self, loader: RasterBatchLoader, jobs: List[np.ndarray]) -> None:
         self.loader = loader
@@ -263,6 +280,7 @@ class _Epoch:
         self.held: List[_Slot] = []
         self.stop = threading.Event()
         self.thread = threading.Thread(target=self._produce, name="covernet-raster-loader", daemon=True)
+        _live_epochs.add(self)
         self.thread.start()
 
     def _produce(self) -> None:

@@ -168,3 +168,26 @@ def test_pinned_buffers_on_cuda(dataset):
         assert batch["image"].is_pinned()
         on_gpu = batch["image"].to("cuda", non_blocking=True)
         assert torch.equal(on_gpu.cpu(), batch["image"])
+
+
+def test_exit_mid_epoch_without_close(mini_root, tmp_path):
+    # A loader left mid-epoch: its background thread is inside the C++ rasterizer when
+    # the interpreter exits. That aborted the process ("terminate called without an active
+    # exception", exit code 134) until an atexit hook stopped live iterations first.
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "exit_mid_epoch.py"
+    script.write_text(
+        "import sys\n"
+        "from covernet import nuscenes\n"
+        "import covernet.torch as ctorch\n"
+        "root = nuscenes.Dataroot(sys.argv[1], 'v1.0-mini')\n"
+        "ds = ctorch.AgentDataset(root, root.split('mini_train')[:200])\n"
+        "loader = ctorch.RasterBatchLoader(ds, batch_size=16, threads=1, prefetch=2)\n"
+        "print(tuple(next(iter(loader))['image'].shape))\n")
+    done = subprocess.run([sys.executable, str(script), str(mini_root)], capture_output=True, text=True,
+                          env=dict(os.environ), timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "(16, 3, 500, 500)"
