@@ -172,13 +172,17 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// The median of 3 covernet loads and one devkit load of BIG/v1.0-big, printed as rows.
+// The median of 5 covernet loads and one devkit load of BIG/v1.0-big, printed as rows.
+// The devkit's runs between the second and the third of covernet's, so that on a machine
+// whose load changes (other builds) both are measured over the same stretch of time.
 void compare_loads(const std::string& self, const fs::path& big, int replicas, double gen_s, bool reused,
                    const std::optional<fs::path>& devkit, const fs::path& shims) {
   const auto mb = static_cast<double>(fs::file_size(big / "v1.0-big/sample_annotation.json")) / 1e6;
   std::vector<double> wall, cpu, process;
   LoadFigures c;
-  for (int i = 0; i < 3; ++i) {
+  std::optional<LoadFigures> d;
+  for (int i = 0; i < 5; ++i) {
+    if (i == 2 && devkit) d = devkit_load_in_child(*devkit, shims, big.string(), "v1.0-big");
     c = load_in_child(self, big.string(), "v1.0-big");
     wall.push_back(c.seconds);
     cpu.push_back(c.cpu_seconds);
@@ -190,7 +194,6 @@ void compare_loads(const std::string& self, const fs::path& big, int replicas, d
   std::printf("  covernet  load %6.2f s wall  %6.2f s CPU  process %6.2f s  peak %7.1f MiB\n", median(wall),
               median(cpu), median(process), c.peak_mib);
   if (!devkit) return;
-  const auto d = devkit_load_in_child(*devkit, shims, big.string(), "v1.0-big");
   if (!d) {
     std::printf("  devkit    did not run (its error is above)\n");
     return;
@@ -251,7 +254,8 @@ int main(int argc, char** argv) {
               m.annotations, median(mini_s), median(mini_cpu), m.peak_mib);
 
   // 2. Replicated, covernet and the devkit on the same files in the same run.
-  std::printf("\n== table load of replicated mini (covernet Tables::load, median of 3; devkit NuScenes(...), once;\n"
+  std::printf("\n== table load of replicated mini (covernet Tables::load, median of 5; devkit NuScenes(...), once,\n"
+              "   between covernet's second and third;\n"
               "   each in a process of its own; load: the call alone; process: start to exit, as the parent\n"
               "   sees it (the devkit's includes python's start and its imports); peak RSS of that process) ==\n");
   for (const int replicas : replica_counts) {

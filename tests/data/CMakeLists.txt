@@ -2,6 +2,7 @@ covernet_test(data
   SOURCES agent_sample_test.cpp
           token_test.cpp
           json_records_test.cpp
+          mapped_file_test.cpp
           tables_test.cpp
           predict_helper_test.cpp
           split_test.cpp

@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <array>
 #include <charconv>
 #include <cstdio>
 #include <cstring>
@@ -232,6 +233,111 @@ TEST(JsonRecords, ReadsAMappedFileBeyondThePagesHandedBack) {
   }
   EXPECT_NE(error.find("absent.json: no such file"), std::string::npos) << error;
   std::filesystem::remove_all(dir);
+}
+
+// Records as read_json_records_in_halves hands them over, joined: "<index in the file>
+// <i>" per record, and how often it restarted.
+struct HalvesRead {
+  std::vector<std::string> records;
+  std::array<std::size_t, 2> per_half{};
+  int restarts = 0;
+  std::string error;
+};
+
+HalvesRead read_in_halves(const std::filesystem::path& path,
+                          const std::function<void(const FlatRecord&)>& check = [](const FlatRecord&) {}) {
+  HalvesRead out;
+  std::array<std::vector<std::int64_t>, 2> halves;
+  try {
+    read_json_records_in_halves(
+        path, "thing", 1,
+        [&](int half, const FlatRecord& r) {
+          check(r);
+          halves[static_cast<std::size_t>(half)].push_back(r.integer("i"));
+        },
+        [&] {
+          for (auto& h : halves) h.clear();
+          ++out.restarts;
+        });
+  } catch (const InputError& e) {
+    out.error = e.what();
+  }
+  for (std::size_t h = 0; h < 2; ++h) {
+    out.per_half[h] = halves[h].size();
+    for (const std::int64_t i : halves[h]) out.records.push_back(std::to_string(i));
+  }
+  return out;
+}
+
+std::string sequential_error(const std::filesystem::path& path,
+                             const std::function<void(const FlatRecord&)>& check = [](const FlatRecord&) {}) {
+  try {
+    read_json_records(path, "thing", check);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// Two threads give the records of one, in order; a split guessed inside a string (which
+// holds "},{") is caught and the file read again on one thread.
+TEST(JsonRecords, HalvesGiveTheRecordsOfTheSequentialRead) {
+  const auto dir = covernet::testing::temp_dir("json_halves");
+  std::string bytes = "[";
+  std::vector<std::string> expected;
+  for (int i = 0; i < 501; ++i) {
+    bytes += std::string(i ? ",\n " : "") + "{\"i\": " + std::to_string(i) + ", \"s\": \"ab\"}";
+    expected.push_back(std::to_string(i));
+  }
+  io::write_file_atomic(dir / "ok.json", [&](std::ostream& o) { o << bytes << "]"; });
+  const HalvesRead ok = read_in_halves(dir / "ok.json");
+  EXPECT_EQ(ok.error, "");
+  EXPECT_EQ(ok.records, expected);
+  EXPECT_EQ(ok.restarts, 0);
+  EXPECT_GT(ok.per_half[1], 200u);  // it did split, near the middle
+
+  // One record whose string spans the middle and looks like record boundaries.
+  std::string trap = "[{\"i\": 0}, {\"i\": 1, \"s\": \"";
+  for (int k = 0; k < 200; ++k) trap += "}, {\\\"i\\\": 7}, {";
+  trap += "\"}, {\"i\": 2}]";
+  io::write_file_atomic(dir / "trap.json", [&](std::ostream& o) { o << trap; });
+  const HalvesRead trapped = read_in_halves(dir / "trap.json");
+  EXPECT_EQ(trapped.error, "");
+  EXPECT_EQ(trapped.records, (std::vector<std::string>{"0", "1", "2"}));
+  EXPECT_EQ(trapped.restarts, 1);
+}
+
+// An error in either half, in the scan or from on_record, is the one-thread read's word
+// for word (record numbers counted from the top of the file), and so is the first of two.
+TEST(JsonRecords, HalvesReportTheSequentialReadsError) {
+  const auto dir = covernet::testing::temp_dir("json_halves_errors");
+  const auto write = [&](const std::string& name, int bad, const std::string& bad_record) {
+    std::string bytes = "[";
+    for (int i = 0; i < 400; ++i) {
+      bytes += std::string(i ? ",\n" : "") + (i == bad ? bad_record : "{\"i\": " + std::to_string(i) + "}");
+    }
+    io::write_file_atomic(dir / name, [&](std::ostream& o) { o << bytes << "]"; });
+    return dir / name;
+  };
+  const auto no_seven = [](const FlatRecord& r) {
+    if (r.integer("i") % 100 == 77) r.fail("i", "ends in 77");
+  };
+  const auto integer = [](const FlatRecord& r) { r.integer("i"); };
+  const std::vector<std::pair<std::filesystem::path, std::function<void(const FlatRecord&)>>> cases = {
+      {write("syntax_late.json", 350, "{\"i\": 350,}"), integer},     // in the second half
+      {write("syntax_early.json", 20, "{\"i\" 20}"), integer},        // in the first
+      {write("field_late.json", 390, "{\"i\": \"x\"}"), integer},   // from on_record, second half
+      {write("clean.json", -1, ""), no_seven}};                      // 77, 177, 277, 377: the first
+  for (const auto& [path, check] : cases) {
+    const std::string expected = sequential_error(path, check);
+    ASSERT_NE(expected, "(no error)");
+    const HalvesRead got = read_in_halves(path, check);
+    EXPECT_EQ(got.error, expected) << path;
+    EXPECT_EQ(got.restarts, 1) << path;
+  }
+  EXPECT_NE(sequential_error(dir / "syntax_late.json").find("(in thing record 350)"), std::string::npos);
+  EXPECT_NE(sequential_error(dir / "clean.json", no_seven).find("thing record 77: field 'i' ends in 77"),
+            std::string::npos);
 }
 
 TEST(JsonRecords, LinksTreatEmptyAndNullAsNone) {

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cstdint>
 #include <ctime>
+#include <functional>
 #include <fstream>
 
 #include "../support/test_paths.hpp"
@@ -109,6 +112,92 @@ TEST_F(TinyTables, MissingVersionFolder) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("v1.0-none: no such folder"), std::string::npos);
   }
+}
+
+// Everything Tables holds about the annotations, as text, for comparing two loads.
+std::string annotations_of(const Tables& t) {
+  std::string out;
+  for (std::size_t i = 0; i < t.sample_annotation.size(); ++i) {
+    const AnnotationRecord& a = t.sample_annotation[i];
+    out += a.token.str() + " " + std::to_string(a.sample) + " " + std::to_string(a.instance) + " " +
+           std::to_string(a.prev) + " " + std::to_string(a.next);
+    for (const double v : a.translation) out += " " + std::to_string(v);
+    for (const double v : a.size_m) out += " " + std::to_string(v);
+    for (const double v : a.rotation) out += " " + std::to_string(v);
+    out += " of " + std::to_string(*t.annotation_of(a.instance, a.sample)) + "\n";
+  }
+  for (const InstanceRecord& inst : t.instance) {
+    out += std::to_string(inst.first_annotation) + ".." + std::to_string(inst.last_annotation) + "\n";
+  }
+  for (std::size_t s = 0; s < t.sample.size(); ++s) {
+    for (const RecordIndex a : t.annotations_of_sample(static_cast<RecordIndex>(s))) out += std::to_string(a) + " ";
+  }
+  return out;
+}
+
+LoadOptions threads(bool two) {
+  LoadOptions o;
+  o.two_threads_from_bytes = two ? 1 : SIZE_MAX;  // 1: even the tiny table is split
+  return o;
+}
+
+// sample_annotation.json on two threads loads exactly what one thread loads, whether the
+// file lists each track in order (its links resolved as the records go by) or not (left
+// to the index), and the links across the split are resolved.
+TEST_F(TinyTables, TwoThreadsLoadWhatOneDoes) {
+  for (const bool shuffled : {false, true}) {
+    TinyWorld w;
+    if (shuffled) {
+      auto& anns = w.tables["sample_annotation"];
+      std::swap(anns[1], anns[2]);
+      std::swap(anns[4], anns[5]);
+    }
+    w.write(dir_);
+    const Tables one = Tables::load(dir_, "v1.0-tiny", threads(false));
+    const Tables two = Tables::load(dir_, "v1.0-tiny", threads(true));
+    EXPECT_EQ(annotations_of(two), annotations_of(one)) << (shuffled ? "shuffled" : "in order");
+    ASSERT_EQ(one.sample_annotation.size(), 6u);
+  }
+}
+
+// A defect anywhere in sample_annotation.json is reported by the two-thread load word
+// for word as by the one-thread load: in either half, in the scan or in the links.
+TEST_F(TinyTables, TwoThreadsReportTheOneThreadError) {
+  using covernet::testing::tiny_token;
+  const std::vector<std::function<void(TinyWorld&)>> defects = {
+      [](TinyWorld& w) { w.tables["sample_annotation"][4]["next"] = tiny_token('c', 77); },
+      [](TinyWorld& w) { w.tables["sample_annotation"][1]["prev"] = tiny_token('c', 78); },
+      [](TinyWorld& w) { w.tables["sample_annotation"][5]["rotation"] = nlohmann::json::array({1, 1, 0, 0}); },
+      [](TinyWorld& w) { w.tables["sample_annotation"][0]["size"] = "big"; },
+      [](TinyWorld& w) { w.tables["sample_annotation"][3]["token"] = TinyWorld::annotation(1); },
+      [](TinyWorld& w) {
+        w.tables["sample_annotation"][4]["next"] = TinyWorld::annotation(2);  // a cycle, across the halves
+      },
+  };
+  for (std::size_t d = 0; d < defects.size(); ++d) {
+    TinyWorld w;
+    defects[d](w);
+    w.write(dir_);
+    std::array<std::string, 2> errors;
+    for (const bool two : {false, true}) {
+      try {
+        Tables::load(dir_, "v1.0-tiny", threads(two));
+        errors[two] = "(no error)";
+      } catch (const InputError& e) {
+        errors[two] = e.what();
+      }
+    }
+    EXPECT_NE(errors[0], "(no error)") << "defect " << d;
+    EXPECT_EQ(errors[1], errors[0]) << "defect " << d;
+  }
+}
+
+TEST(MiniTables, LoadsRealMiniOnTwoThreadsAsOnOne) {
+  COVERNET_REQUIRE_SHARED("nuscenes-mini-real/v1.0-mini/sample_annotation.json");
+  const auto root = covernet::testing::shared_data() / "nuscenes-mini-real";
+  const Tables one = Tables::load(root, "v1.0-mini", threads(false));
+  const Tables two = Tables::load(root, "v1.0-mini", threads(true));
+  EXPECT_EQ(annotations_of(two), annotations_of(one));
 }
 
 TEST(MiniTables, LoadsRealMiniFastWithItsCounts) {

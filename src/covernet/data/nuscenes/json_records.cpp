@@ -1,12 +1,15 @@
 #include "covernet/data/nuscenes/json_records.hpp"
 
 #include <array>
+#include <atomic>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 #include <utility>
 
 #include "covernet/core/error.hpp"
@@ -17,11 +20,14 @@ namespace covernet::data::nuscenes {
 using Kind = FieldValue::Kind;
 
 const FieldValue* FlatRecord::find(std::string_view key) const {
-  // The first byte before the whole name: most names of a record differ there, which
-  // spares a memcmp call per field (lookups were a tenth of the load).
+  // The first byte before the whole name: most names of a record differ there. Then a
+  // byte loop rather than memcmp: names are short, and the call was 3% of the load.
   for (std::size_t i = 0; i < used_; ++i) {
     const std::string& name = fields_[i].name;
-    if (name.size() == key.size() && (key.empty() || name[0] == key[0]) && name == key) return &fields_[i].value;
+    if (name.size() != key.size() || (!key.empty() && name[0] != key[0])) continue;
+    std::size_t k = 1;
+    while (k < key.size() && name[k] == key[k]) ++k;
+    if (k >= key.size()) return &fields_[i].value;
   }
   return nullptr;
 }
@@ -166,30 +172,81 @@ constexpr std::array<double, 23> kPowersOfTen = {1e0,  1e1,  1e2,  1e3,  1e4,  1
                                                  1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                                  1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
+// Whether p[0..8) are eight ASCII digits, and if so their value (p[0] the most
+// significant) in `value`: SWAR, as in simdjson's parse_eight_digits_unrolled.
+bool eight_digits(const char* p, std::uint64_t& value) {
+  std::uint64_t w;
+  std::memcpy(&w, p, 8);
+  if constexpr (std::endian::native != std::endian::little) {
+    w = __builtin_bswap64(w);
+  }
+  // Each byte in 0x30..0x39: high nibble 3, and adding 6 does not carry into it.
+  if ((w & 0xF0F0F0F0F0F0F0F0ull) != 0x3030303030303030ull ||
+      ((w + 0x0606060606060606ull) & 0xF0F0F0F0F0F0F0F0ull) != 0x3030303030303030ull) {
+    return false;
+  }
+  w -= 0x3030303030303030ull;
+  w = (w * 10) + (w >> 8);  // pairs of digits, in every other byte
+  value = (((w & 0x000000FF000000FFull) * 0x000F424000000064ull) +
+           (((w >> 16) & 0x000000FF000000FFull) * 0x0000271000000001ull)) >> 32;
+  return true;
+}
+
 constexpr int kMaxDepth = 256;  // nesting inside a record; deeper is refused, not recursed
 
-// How far the scan moves between calls of its `scanned` hook (MappedFile::release_before):
+// How far the scan moves between calls of its `scanned` hook (MappedFile::release):
 // rarely enough to cost nothing, often enough to keep only a few MB of the file resident.
 constexpr std::size_t kScannedStepBytes = std::size_t{4} << 20;
 
 }  // namespace
 
 // The scanner: a top-level array of objects, each object's members read into the
-// reused FlatRecord slots.
+// reused FlatRecord slots. It reads the whole array (run), or one of two pieces of it
+// split at a record boundary (run_head, run_tail).
 class RecordScanner {
  public:
-  // `scanned(offset)`, if set, is told now and then that the bytes before `offset` will
-  // not be read again.
+  using Scanned = std::function<void(std::size_t, std::size_t)>;
+  // `scanned(from, to)`, if set, is told now and then that the bytes [from, to) will
+  // not be read again. `abandon`, if set and raised, makes the scan stop at the next
+  // record (run_head and run_tail then return false).
   RecordScanner(std::string_view bytes, const std::filesystem::path& path, const std::string& table,
-                const std::function<void(const FlatRecord&)>& on_record,
-                std::function<void(std::size_t)> scanned = {})
+                const std::function<void(const FlatRecord&)>& on_record, Scanned scanned = {},
+                const std::atomic<bool>* abandon = nullptr)
       : begin_(bytes.data()), p_(bytes.data()), end_(bytes.data() + bytes.size()), on_record_(on_record),
-        scanned_(std::move(scanned)) {
+        scanned_(std::move(scanned)), abandon_(abandon) {
     record_.file_ = path.string();
     record_.table_ = table;
   }
 
   void run() {
+    if (open_array()) records(kNoStop);
+    close_file();
+  }
+
+  // From the top of the file up to byte `stop`, which must be the '{' of a record: true
+  // if the scan reached it exactly between two records, false if it did not (the split
+  // was inside a string or a nested value, or past the array) or was abandoned.
+  bool run_head(std::size_t stop) { return open_array() && records(stop) == End::kStop; }
+
+  // From byte `start`, the '{' of a record, to the end of the file; record indices count
+  // from there.
+  bool run_tail(std::size_t start) {
+    p_ = begin_ + start;
+    released_ = next_scanned_ = start;
+    next_scanned_ += kScannedStepBytes;
+    if (records(kNoStop) != End::kArray) return false;
+    close_file();
+    return true;
+  }
+
+ private:
+  static constexpr std::size_t kNoStop = static_cast<std::size_t>(-1);
+  enum class End { kArray, kStop, kMissed };
+
+  std::size_t offset() const { return static_cast<std::size_t>(p_ - begin_); }
+
+  // Reads up to the first record; false for an empty array (its ']' read).
+  bool open_array() {
     ws();
     if (p_ == end_) syntax("the file is empty");
     if (*p_ != '[') {
@@ -200,33 +257,47 @@ class RecordScanner {
     ws();
     if (peek() == ']') {
       ++p_;
-    } else {
-      for (;;) {
+      return false;
+    }
+    return true;
+  }
+
+  // Records until the array's ']' (kArray), or until byte `stop` between two records
+  // (kStop; kMissed if the scan passes it, or ends the array, without landing on it).
+  End records(std::size_t stop) {
+    for (;;) {
+      ws();
+      if (peek() != '{') {
+        if (p_ == end_) syntax("unexpected end of file (truncated?)");
+        throw InputError(located(record_.file_, record_.table_ + " record " +
+                                                    std::to_string(record_.index_) + " is " + kind_at() +
+                                                    ", expected an object"));
+      }
+      read_record();
+      on_record_(record_);
+      ++record_.index_;
+      if (scanned_ && offset() >= next_scanned_) {
+        scanned_(released_, offset());
+        released_ = offset();
+        next_scanned_ = offset() + kScannedStepBytes;
+      }
+      if (abandon_ && abandon_->load(std::memory_order_relaxed)) return End::kMissed;
+      ws();
+      const char c = next("',' or ']' after a record");
+      if (c == ']') return stop == kNoStop ? End::kArray : End::kMissed;
+      if (c != ',') syntax("expected ',' or ']' after a record");
+      if (stop != kNoStop) {
         ws();
-        if (peek() != '{') {
-          if (p_ == end_) syntax("unexpected end of file (truncated?)");
-          throw InputError(located(record_.file_, record_.table_ + " record " +
-                                                      std::to_string(record_.index_) + " is " + kind_at() +
-                                                      ", expected an object"));
-        }
-        read_record();
-        on_record_(record_);
-        ++record_.index_;
-        if (scanned_ && static_cast<std::size_t>(p_ - begin_) >= next_scanned_) {
-          scanned_(static_cast<std::size_t>(p_ - begin_));
-          next_scanned_ = static_cast<std::size_t>(p_ - begin_) + kScannedStepBytes;
-        }
-        ws();
-        const char c = next("',' or ']' after a record");
-        if (c == ']') break;
-        if (c != ',') syntax("expected ',' or ']' after a record");
+        if (offset() >= stop) return offset() == stop ? End::kStop : End::kMissed;
       }
     }
+  }
+
+  void close_file() {
     ws();
     if (p_ != end_) syntax("unexpected characters after the top-level array");
   }
 
- private:
   char peek() const { return p_ < end_ ? *p_ : '\0'; }
   char next(const char* expected) {
     if (p_ >= end_) syntax(std::string("unexpected end of file (truncated?) where ") + expected + " was due");
@@ -366,6 +437,13 @@ class RecordScanner {
     int digits = 0, fraction_digits = 0;
     const auto take_digits = [&] {
       const char* from = p_;
+      // Eight digits at a time while there are eight (the 16-digit quaternion components):
+      // the same value modulo 2^64 as digit by digit, which is all the fast paths use.
+      std::uint64_t eight;
+      while (end_ - p_ >= 8 && eight_digits(p_, eight)) {
+        mantissa = mantissa * 100000000u + eight;
+        p_ += 8;
+      }
       for (; p_ < end_ && *p_ >= '0' && *p_ <= '9'; ++p_) mantissa = mantissa * 10 + static_cast<unsigned>(*p_ - '0');
       return static_cast<int>(p_ - from);
     };
@@ -534,7 +612,9 @@ class RecordScanner {
   const char* p_;
   const char* end_;
   const std::function<void(const FlatRecord&)>& on_record_;
-  std::function<void(std::size_t)> scanned_;
+  Scanned scanned_;
+  const std::atomic<bool>* abandon_;
+  std::size_t released_ = 0;  // bytes before it handed to scanned_ (from the piece's start)
   std::size_t next_scanned_ = kScannedStepBytes;
   FlatRecord record_;
   std::string scratch_;
@@ -546,12 +626,89 @@ void parse_json_records(std::string_view bytes, const std::filesystem::path& pat
   RecordScanner(bytes, path, table, on_record).run();
 }
 
+namespace {
+
+// Reads the whole of `file` on this thread; a scan error is reported as the file's
+// having changed if it did (check_unchanged).
+void read_mapped(MappedFile& file, const std::filesystem::path& path, const std::string& table,
+                 const std::function<void(const FlatRecord&)>& on_record) {
+  try {
+    RecordScanner(file.bytes(), path, table, on_record,
+                  [&file](std::size_t from, std::size_t to) { file.release(from, to); })
+        .run();
+  } catch (...) {
+    file.check_unchanged();
+    throw;
+  }
+  file.check_unchanged();
+}
+
+// The '{' of the first record that starts at or after the middle of `bytes`: a '}', then
+// ',', then '{' with only whitespace between. Only a guess (a string may hold "},{"),
+// which run_head checks; npos if there is none.
+std::size_t split_point(std::string_view bytes) {
+  const std::size_t n = bytes.size();
+  for (std::size_t i = bytes.find('}', n / 2); i != std::string_view::npos; i = bytes.find('}', i + 1)) {
+    std::size_t j = i + 1;
+    while (j < n && is_ws(bytes[j])) ++j;
+    if (j == n || bytes[j] != ',') continue;
+    ++j;
+    while (j < n && is_ws(bytes[j])) ++j;
+    if (j < n && bytes[j] == '{') return j;
+  }
+  return std::string_view::npos;
+}
+
+}  // namespace
+
 void read_json_records(const std::filesystem::path& path, const std::string& table,
                        const std::function<void(const FlatRecord&)>& on_record) {
   MappedFile file(path);
-  RecordScanner(file.bytes(), path, table, on_record,
-                [&file](std::size_t offset) { file.release_before(offset); })
-      .run();
+  read_mapped(file, path, table, on_record);
+}
+
+void read_json_records_in_halves(const std::filesystem::path& path, const std::string& table,
+                                 std::size_t min_split_bytes,
+                                 const std::function<void(int, const FlatRecord&)>& on_record,
+                                 const std::function<void()>& restart) {
+  MappedFile file(path);
+  const auto sequential = [&] {
+    read_mapped(file, path, table, [&](const FlatRecord& r) { on_record(0, r); });
+  };
+  const std::string_view bytes = file.bytes();
+  const std::size_t split = bytes.size() >= min_split_bytes && std::thread::hardware_concurrency() >= 2
+                                ? split_point(bytes)
+                                : std::string_view::npos;
+  if (split == std::string_view::npos) return sequential();
+
+  const auto release = [&file](std::size_t from, std::size_t to) { file.release(from, to); };
+  // Either half failing stops the other at its next record: its work is thrown away.
+  std::atomic<bool> abandon{false};
+  bool tail_ok = false;
+  const std::function<void(const FlatRecord&)> tail_sink = [&](const FlatRecord& r) { on_record(1, r); };
+  std::thread tail([&] {
+    try {
+      tail_ok = RecordScanner(bytes, path, table, tail_sink, release, &abandon).run_tail(split);
+    } catch (...) {
+      // Reported, if it is real, by the sequential read below.
+    }
+    if (!tail_ok) abandon.store(true, std::memory_order_relaxed);
+  });
+  bool head_ok = false;
+  try {
+    const std::function<void(const FlatRecord&)> head_sink = [&](const FlatRecord& r) { on_record(0, r); };
+    head_ok = RecordScanner(bytes, path, table, head_sink, release, &abandon).run_head(split);
+  } catch (...) {
+    // Reported, if it is real, by the sequential read below.
+  }
+  if (!head_ok) abandon.store(true, std::memory_order_relaxed);
+  tail.join();
+  if (head_ok && tail_ok) return file.check_unchanged();
+  // A half's error in its own terms (record numbers from its start) is not the one to
+  // report: read again from the top, as if no split had been tried.
+  file.check_unchanged();
+  restart();
+  sequential();
 }
 
 }  // namespace covernet::data::nuscenes

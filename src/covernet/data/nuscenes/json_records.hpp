@@ -78,9 +78,27 @@ class FlatRecord {
 // Parses `path` (the file holding `table`) and calls `on_record` for each record in
 // order. `on_record` may throw (InputError); the error propagates unchanged. A missing
 // file, a truncated or malformed document and a top level other than an array of
-// objects are InputErrors naming the file (and the byte offset for syntax errors).
+// objects are InputErrors naming the file (and the byte offset for syntax errors). So is
+// a file that shrinks or is rewritten while it is read ("changed while being read"; see
+// mapped_file.hpp), whatever error its vanished bytes would have caused.
 void read_json_records(const std::filesystem::path& path, const std::string& table,
                        const std::function<void(const FlatRecord&)>& on_record);
+
+// The same on two threads for a file of at least `min_split_bytes` (on a machine with
+// two cores or more): the array is split at a record boundary near its middle and the
+// halves scanned at once, half 0's records going to on_record(0, r) on this thread and
+// half 1's to on_record(1, r) on another, each half's in file order, r.index() counting
+// from the start of its half (so on_record must keep the halves apart, and use r.index()
+// only in messages). If either half fails — an error in the scan or from on_record — or
+// the split was no record boundary after all (a string holding "},{"), restart() is
+// called and the whole file read again on this thread as read_json_records does, every
+// record going to on_record(0, r) with its index in the file: the error reported, and
+// which of several comes first, is the sequential read's, word for word. A smaller file
+// is read that way from the start.
+void read_json_records_in_halves(const std::filesystem::path& path, const std::string& table,
+                                 std::size_t min_split_bytes,
+                                 const std::function<void(int half, const FlatRecord&)>& on_record,
+                                 const std::function<void()>& restart);
 
 // The same over bytes already in memory; `path` only names them in messages.
 void parse_json_records(std::string_view bytes, const std::filesystem::path& path,

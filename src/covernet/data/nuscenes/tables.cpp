@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <iostream>
 #include <tuple>
+#include <type_traits>
 
 #include "covernet/core/error.hpp"
 #include "covernet/core/safe_name.hpp"
+#include "covernet/data/nuscenes/detail/memory_hints.hpp"
 #include "covernet/data/nuscenes/json_records.hpp"
 
 namespace covernet::data::nuscenes {
@@ -211,8 +213,8 @@ namespace detail {
 // second (scene_links_, instance_links_) until the second is indexed.
 class TablesLoader {
  public:
-  TablesLoader(const fs::path& dir, bool show_progress, Tables& t)
-      : dir_(dir), show_progress_(show_progress), t_(t) {}
+  TablesLoader(const fs::path& dir, const LoadOptions& options, Tables& t)
+      : dir_(dir), options_(options), show_progress_(options.show_progress), t_(t) {}
 
   void read_category();
   void read_log();
@@ -226,7 +228,6 @@ class TablesLoader {
 
  private:
   using SampleLinks = std::array<std::optional<Token>, 3>;      // scene, prev, next
-  using AnnotationLinks = std::array<std::optional<Token>, 2>;  // prev, next
 
   // Reads every record of `f` with `read_record` (which appends it to `records`), then
   // indexes their tokens, timed for the progress line.
@@ -241,11 +242,11 @@ class TablesLoader {
 
   void link_samples(const TableFile& f, const std::vector<SampleLinks>& links);
   void check_sample_order(const TableFile& f) const;
-  void link_annotation(std::size_t i, const AnnotationLinks& links);
   void check_annotation_track(std::size_t i) const;
   void check_annotation_order(std::size_t i) const;
 
   const fs::path& dir_;
+  const LoadOptions& options_;
   const bool show_progress_;
   Tables& t_;
   TokenIndex category_index_, log_index_;
@@ -362,44 +363,160 @@ void TablesLoader::read_instance() {
   });
 }
 
+namespace {
+
+// sample_annotation.json is scanned on two threads (read_json_records_in_halves), each
+// half's records into a part of its own, joined after. Tracks are listed in order, so a
+// record's prev is almost always the record before it and its next the one after: those
+// are resolved as the records go by (no token kept: the 34 bytes a record of links held
+// were 41 MB at trainval's size), and only the others — the ends of the halves, and any
+// file that lists tracks out of order — wait for the index.
+struct AnnotationPart {
+  // A link left to resolve once the table is indexed: records[record].prev or .next
+  // (which hold kUnresolved meanwhile), in record order, prev before next.
+  struct Pending {
+    RecordIndex record;
+    bool next;
+    Token target;
+  };
+  std::vector<AnnotationRecord> records;  // prev / next: indices within the part
+  std::vector<Pending> pending;
+  std::optional<Token> last_next;  // the last record's next, until its follower is read
+
+  void clear() {
+    records.clear();
+    pending.clear();
+    last_next.reset();
+  }
+  // Adds `a` with r's prev and next, read after the rest of `a` (so that a record's field
+  // errors come in the order its fields were always read).
+  void add(AnnotationRecord a, const FlatRecord& r);
+  void finish() {
+    if (last_next) pending.push_back({static_cast<RecordIndex>(records.size() - 1), true, *last_next});
+    last_next.reset();
+  }
+};
+
+constexpr RecordIndex kUnresolved = kNoRecord - 1;  // never a record's index: see AnnotationPart
+
+void AnnotationPart::add(AnnotationRecord a, const FlatRecord& r) {
+  const auto i = static_cast<RecordIndex>(records.size());
+  if (last_next) {  // the previous record's next: this one?
+    if (*last_next == a.token) {
+      records.back().next = i;
+    } else {
+      pending.push_back({i - 1, true, *last_next});
+    }
+    last_next.reset();
+  }
+  const std::optional<Token> prev = r.link("prev");
+  if (!prev) {
+    a.prev = kNoRecord;
+  } else if (i > 0 && records.back().token == *prev) {
+    a.prev = i - 1;
+  } else {
+    a.prev = kUnresolved;
+    pending.push_back({i, false, *prev});
+  }
+  last_next = r.link("next");
+  a.next = last_next ? kUnresolved : kNoRecord;
+  records.push_back(a);
+}
+
+template <typename T>
+void reserve_huge(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  advise_huge_pages(v.data(), v.capacity() * sizeof(T));
+}
+
+}  // namespace
+
 void TablesLoader::read_annotation() {
   annotation_file_ = table_file(dir_, "sample_annotation");
   const TableFile& f = annotation_file_;
   Timer timer(show_progress_, f);
-  std::vector<AnnotationLinks> links;
-  links.reserve(capacity_for(f, kMinAnnotationBytes));
-  t_.sample_annotation.reserve(links.capacity());
-  read_json_records(f.path, f.table, [&](const FlatRecord& r) {
-    AnnotationRecord a;
-    a.token = r.token("token");
-    a.sample = resolve(f, r.index(), a.token, "sample_token", r.token("sample_token"),
-                       t_.sample_index_, "sample", Link::kRequired);
-    a.instance = resolve(f, r.index(), a.token, "instance_token", r.token("instance_token"),
-                         t_.instance_index_, "instance", Link::kRequired);
-    a.translation = coordinates<3>(r, "translation");
-    a.size_m = box_size(r, "size");
-    a.rotation = rotation(r, "rotation");
-    links.push_back({r.link("prev"), r.link("next")});
-    t_.sample_annotation.push_back(a);
-  });
-  t_.annotation_index_ = index_tokens(f, t_.sample_annotation);
+  std::array<AnnotationPart, 2> parts;
+  const std::size_t capacity = capacity_for(f, kMinAnnotationBytes);
+  reserve_huge(parts[0].records, capacity);
+  // Called from two threads at once, one per half: it reads tables already indexed, and
+  // writes its own half's part alone.
+  read_json_records_in_halves(
+      f.path, f.table, options_.two_threads_from_bytes,
+      [&](int half, const FlatRecord& r) {
+        AnnotationPart& part = parts[static_cast<std::size_t>(half)];
+        if (half == 1 && part.records.capacity() == 0) reserve_huge(part.records, capacity / 2 + 1);
+        AnnotationRecord a;
+        a.token = r.token("token");
+        // A track's records follow one another, each in the sample after the last one's:
+        // tried before the hash lookups (tokens are unique, so a match is what the
+        // lookup would find).
+        const Token sample = r.token("sample_token");
+        const RecordIndex next_sample = part.records.empty() ? kNoRecord : part.records.back().sample + 1;
+        a.sample = next_sample < t_.sample.size() && t_.sample[next_sample].token == sample
+                       ? next_sample
+                       : resolve(f, r.index(), a.token, "sample_token", sample, t_.sample_index_, "sample",
+                                 Link::kRequired);
+        const Token instance = r.token("instance_token");
+        const RecordIndex last_instance = part.records.empty() ? kNoRecord : part.records.back().instance;
+        a.instance = last_instance != kNoRecord && t_.instance[last_instance].token == instance
+                         ? last_instance
+                         : resolve(f, r.index(), a.token, "instance_token", instance, t_.instance_index_,
+                                   "instance", Link::kRequired);
+        a.translation = coordinates<3>(r, "translation");
+        a.size_m = box_size(r, "size");
+        a.rotation = rotation(r, "rotation");
+        part.add(a, r);
+      },
+      [&] {
+        for (AnnotationPart& p : parts) p.clear();
+      });
+  for (AnnotationPart& p : parts) p.finish();
+  // The halves joined: the second's indices move up by the first's size.
+  std::vector<AnnotationRecord>& all = t_.sample_annotation;
+  all = std::move(parts[0].records);
+  std::vector<AnnotationPart::Pending> pending = std::move(parts[0].pending);
+  const auto shift = static_cast<RecordIndex>(all.size());
+  const auto moved = [shift](RecordIndex i) { return i == kNoRecord || i == kUnresolved ? i : i + shift; };
+  // Copied a few MB at a time, each handed back once copied: the second half is never
+  // resident twice over (the peak stays what one vector of the table costs).
+  static_assert(std::is_trivially_destructible_v<AnnotationRecord>);
+  constexpr std::size_t kCopyStep = (std::size_t{4} << 20) / sizeof(AnnotationRecord);
+  const std::vector<AnnotationRecord>& tail = parts[1].records;
+  for (std::size_t from = 0; from < tail.size(); from += kCopyStep) {
+    const std::size_t to = std::min(tail.size(), from + kCopyStep);
+    for (std::size_t i = from; i < to; ++i) {
+      AnnotationRecord a = tail[i];
+      a.prev = moved(a.prev);
+      a.next = moved(a.next);
+      all.push_back(a);
+    }
+    release_pages(tail.data() + from, (to - from) * sizeof(AnnotationRecord));
+  }
+  for (AnnotationPart::Pending p : parts[1].pending) {
+    p.record += shift;
+    pending.push_back(p);
+  }
+  parts[1].records = {};
+  t_.annotation_index_ = index_tokens(f, all);
   // Record by record (not link all, then check all), so that of several defects the
   // first record's is reported.
-  for (std::size_t i = 0; i < t_.sample_annotation.size(); ++i) {
-    link_annotation(i, links[i]);
+  std::size_t next_pending = 0;
+  const auto link = [&](std::size_t i, RecordIndex& to, bool next) {
+    if (to != kUnresolved) return;
+    const AnnotationPart::Pending& p = pending[next_pending++];  // this link's, by construction
+    to = resolve_neighbour(f, all, i, next ? "next" : "prev", p.target, t_.annotation_index_,
+                           next ? i + 1 : i - 1);
+  };
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    link(i, all[i].prev, false);
+    link(i, all[i].next, true);
     check_annotation_track(i);
     check_annotation_order(i);
   }
   link_chain_ends(instance_file_, t_.instance, instance_links_, &InstanceRecord::first_annotation,
                   "first_annotation_token", &InstanceRecord::last_annotation, "last_annotation_token",
                   t_.annotation_index_, "sample_annotation");
-  timer.done(t_.sample_annotation.size());
-}
-
-void TablesLoader::link_annotation(std::size_t i, const AnnotationLinks& links) {
-  AnnotationRecord& a = t_.sample_annotation[i];
-  a.prev = resolve_neighbour(annotation_file_, t_.sample_annotation, i, "prev", links[0], t_.annotation_index_, i - 1);
-  a.next = resolve_neighbour(annotation_file_, t_.sample_annotation, i, "next", links[1], t_.annotation_index_, i + 1);
+  timer.done(all.size());
 }
 
 // The devkit walks prev/next and trusts them: a link to another agent would mix two
@@ -442,30 +559,36 @@ void TablesLoader::read_ego_pose() {
   timer.done(t_.ego_pose.size());
 }
 
-// Derived indexes: (sample, instance) -> annotation, and each sample's annotations.
+// Derived indexes: each sample's annotations, then (sample, instance) -> annotation
+// sorted sample by sample — within each sample's few dozen, not one sort of all (a
+// global sort was 4% of trainval's load); the order, and so the duplicate reported, is
+// the global sort's.
 void TablesLoader::index_annotations() {
   const std::size_t n_ann = t_.sample_annotation.size();
-  t_.instance_sample_.reserve(n_ann);
   std::vector<std::uint32_t> per_sample(t_.sample.size() + 1, 0);
+  for (std::size_t i = 0; i < n_ann; ++i) ++per_sample[t_.sample_annotation[i].sample + 1];
+  for (std::size_t s = 0; s < t_.sample.size(); ++s) per_sample[s + 1] += per_sample[s];
+  t_.sample_anns_begin_ = per_sample;
+  t_.sample_anns_.resize(n_ann);
   for (std::size_t i = 0; i < n_ann; ++i) {
-    const AnnotationRecord& a = t_.sample_annotation[i];
-    t_.instance_sample_.push_back(
-        {(static_cast<std::uint64_t>(a.sample) << 32) | a.instance, static_cast<RecordIndex>(i)});
-    ++per_sample[a.sample + 1];
+    t_.sample_anns_[per_sample[t_.sample_annotation[i].sample]++] = static_cast<RecordIndex>(i);
   }
-  std::sort(t_.instance_sample_.begin(), t_.instance_sample_.end());
+  t_.instance_sample_.resize(n_ann);
+  for (std::size_t s = 0; s < t_.sample.size(); ++s) {
+    const auto begin = t_.instance_sample_.begin() + t_.sample_anns_begin_[s];
+    const auto end = t_.instance_sample_.begin() + t_.sample_anns_begin_[s + 1];
+    for (auto it = begin; it != end; ++it) {
+      const RecordIndex a = t_.sample_anns_[static_cast<std::size_t>(it - t_.instance_sample_.begin())];
+      *it = {(static_cast<std::uint64_t>(s) << 32) | t_.sample_annotation[a].instance, a};
+    }
+    std::sort(begin, end);
+  }
   for (std::size_t i = 1; i < t_.instance_sample_.size(); ++i) {
     if (t_.instance_sample_[i].first == t_.instance_sample_[i - 1].first) {
       const RecordIndex a = std::max(t_.instance_sample_[i].second, t_.instance_sample_[i - 1].second);
       throw InputError(located(annotation_file_.record(a, t_.sample_annotation[a].token),
                                "a second annotation of the same instance in the same sample"));
     }
-  }
-  for (std::size_t s = 0; s < t_.sample.size(); ++s) per_sample[s + 1] += per_sample[s];
-  t_.sample_anns_begin_ = per_sample;
-  t_.sample_anns_.resize(n_ann);
-  for (std::size_t i = 0; i < n_ann; ++i) {
-    t_.sample_anns_[per_sample[t_.sample_annotation[i].sample]++] = static_cast<RecordIndex>(i);
   }
 }
 
@@ -481,7 +604,7 @@ Tables Tables::load(const fs::path& dataroot, const std::string& version,
   Tables t;
   t.dataroot_ = dataroot;
   t.version_ = version;
-  detail::TablesLoader loader(dir, options.show_progress, t);
+  detail::TablesLoader loader(dir, options, t);
   loader.read_category();
   loader.read_log();
   loader.read_map();

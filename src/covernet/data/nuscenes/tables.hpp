@@ -10,6 +10,7 @@
 // is an InputError naming the file, table, record and field.
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -81,6 +82,11 @@ struct LoadOptions {
   // trainval's ego_pose.json holds ~2.6 M poses the prediction task does not need.
   bool load_ego_pose = false;
   bool show_progress = false;  // a line per table on stderr
+  // sample_annotation.json is scanned on two threads from this size on (mini's, ~9 MB,
+  // and up); below it a thread's start costs more than half the scan saves. The records,
+  // and every error and its message, are the same either way (json_records.hpp);
+  // SIZE_MAX reads it on the calling thread alone.
+  std::size_t two_threads_from_bytes = std::size_t{4} << 20;
 };
 
 namespace detail {
