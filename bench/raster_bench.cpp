@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const fs::path dataroot = fs::path(COVERNET_SHARED_DATA) / "nuscenes-mini-real";
+  const fs::path dataroot = covernet::bench::shared_data_dir() / "nuscenes-mini-real";
   if (!fs::exists(dataroot / "v1.0-mini")) {
     std::printf("raster_bench: %s absent, nothing to measure\n", dataroot.c_str());
     return 0;
@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
   }
   if (!devkit) return 0;
   const fs::path script = fs::path(COVERNET_SOURCE_DIR) / "tests/raster/fixtures/devkit_rasters.py";
-  const fs::path shims = fs::path(COVERNET_SHARED_DATA).parent_path() / "tools/devkit/shims";
+  const fs::path shims = covernet::bench::shared_data_dir().parent_path() / "tools/devkit/shims";
   if (!fs::exists(fs::path(sdk) / "nuscenes")) {
     std::printf("devkit: %s/nuscenes absent (extract the devkit's python-sdk there, see docs/raster.md); skipped\n",
                 sdk.c_str());

@@ -3,7 +3,7 @@
 // raster::write_raster_batch (what `covernet raster --split` runs); the devkit's
 // make_input_representation + cv2.imwrite per raster by bench/devkit_raster_time.py in
 // the same run; ratios on the same tokens. Figures per raster are sums over the batch
-// divided by its size: render, write (PNG encode + file, or the copy into the mapped
+// divided by its size: render, write (PNG encode + file, or the slice's pwrite into the
 // .npy) and, apart, the final flush to disk (syncfs / fsync), which the devkit's
 // cv2.imwrite does not do.
 
@@ -110,7 +110,7 @@ int bulk_main(int argc, char** argv) {
       return 2;
     }
   }
-  const fs::path dataroot = fs::path(COVERNET_SHARED_DATA) / "nuscenes-mini-real";
+  const fs::path dataroot = shared_data_dir() / "nuscenes-mini-real";
   if (!fs::exists(dataroot / "v1.0-mini")) {
     std::printf("raster_bench: %s absent, nothing to measure\n", dataroot.c_str());
     return 0;
@@ -149,7 +149,7 @@ int bulk_main(int argc, char** argv) {
               tables_s, maps, fast_maps_s, parity_maps_s);
   const fs::path scratch = fs::temp_directory_path() / ("raster_bench." + std::to_string(::getpid()));
   fs::create_directories(scratch);
-  std::printf("\ncovernet, all %zu tokens, ms per raster (write: encode + file or copy into the map; "
+  std::printf("\ncovernet, all %zu tokens, ms per raster (write: encode + file, or the slice's pwrite into the .npy; "
               "+sync: the final flush to disk, apart)\n", tokens.size());
   print_rows(time_paths(fast, parity, tokens, scratch));
 
@@ -179,7 +179,7 @@ int bulk_main(int argc, char** argv) {
   }
   fs::create_directories(scratch / "devkit");
   const fs::path script = fs::path(COVERNET_SOURCE_DIR) / "bench/devkit_raster_time.py";
-  const fs::path shims = fs::path(COVERNET_SHARED_DATA).parent_path() / "tools/devkit/shims";
+  const fs::path shims = shared_data_dir().parent_path() / "tools/devkit/shims";
   const std::string cmd = "PYTHONPATH=" + sdk + ":" + shims.string() + " /usr/bin/python3 " + script.string() + " " +
                           dataroot.string() + " " + (scratch / "tokens.txt").string() + " " +
                           (scratch / "devkit").string();

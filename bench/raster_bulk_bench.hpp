@@ -4,11 +4,20 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 namespace covernet::bench {
 
 int bulk_main(int argc, char** argv);
+
+// ../shared/data: the COVERNET_SHARED_DATA environment variable where set (as the tests
+// read it: a build configured without the path can still be pointed at it), else the
+// path the build was configured with.
+inline std::filesystem::path shared_data_dir() {
+  if (const char* env = std::getenv("COVERNET_SHARED_DATA"); env != nullptr && *env != '\0') return env;
+  return COVERNET_SHARED_DATA;
+}
 
 // The value after flag argv[i] (i moves on to it); exits with status 2 when there is none.
 inline std::string flag_value(int argc, char** argv, int& i) {

@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <numeric>
+#include <vector>
 
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
@@ -70,6 +71,30 @@ TEST_F(MappedNpyTest, SlicesLandInCOrderAfterTheHeader) {
   EXPECT_EQ(static_cast<unsigned char>(bytes[128 + 75]), 100);
   EXPECT_EQ(static_cast<unsigned char>(bytes[277]), 174);
   EXPECT_EQ(files_in_dir(), 1u);  // no temporary left
+}
+
+TEST_F(MappedNpyTest, WrittenSlicesLandWhereMappedOnesDo) {
+  // Slices 0 and 2 through the file (pwrite), 1 through the map: one file, in C order.
+  const fs::path path = dir_ / "w.npy";
+  {
+    MappedNpyWriter npy(path, "|u1", 1, {3, 5, 5, 3});
+    std::vector<std::uint8_t> bytes(75);
+    for (std::size_t i : {0u, 2u}) {
+      std::iota(bytes.begin(), bytes.end(), static_cast<std::uint8_t>(80 * i));
+      npy.write_slice(i, bytes);
+    }
+    const auto mapped = npy.prepared_slice(1);
+    std::iota(mapped.begin(), mapped.end(), static_cast<std::uint8_t>(80));
+    EXPECT_THROW(npy.write_slice(3, bytes), std::out_of_range);
+    EXPECT_THROW(npy.write_slice(0, std::span<const std::uint8_t>(bytes).first(74)), std::invalid_argument);
+    npy.commit();
+    EXPECT_THROW(npy.write_slice(0, bytes), std::logic_error);
+  }
+  const std::string got = read_file(path);
+  ASSERT_EQ(got.size(), 128u + 225u);
+  for (std::size_t k = 0; k < 225; ++k) {
+    ASSERT_EQ(static_cast<unsigned char>(got[128 + k]), static_cast<unsigned char>(80 * (k / 75) + k % 75)) << k;
+  }
 }
 
 TEST_F(MappedNpyTest, NothingRemainsWithoutCommit) {

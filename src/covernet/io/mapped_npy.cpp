@@ -84,6 +84,22 @@ std::span<std::uint8_t> MappedNpyWriter::prepared_slice(std::size_t i) {
   return s;
 }
 
+void MappedNpyWriter::write_slice(std::size_t i, std::span<const std::uint8_t> bytes) {
+  const std::span<std::uint8_t> target = slice(i);  // the checks: not committed, i in range
+  if (bytes.size() != target.size()) {
+    throw std::invalid_argument("MappedNpyWriter::write_slice: " + std::to_string(bytes.size()) +
+                                " bytes for a slice of " + std::to_string(target.size()));
+  }
+  auto offset = static_cast<off_t>(header_bytes_ + i * slice_bytes_);
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ssize_t n = ::pwrite(fd_, bytes.data() + done, bytes.size() - done, offset);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw InputError(located(path_.string(), error_text("write failed", n < 0 ? errno : EIO)));
+    done += static_cast<std::size_t>(n);
+    offset += n;
+  }
+}
+
 void MappedNpyWriter::commit(bool sync) {
   if (fd_ < 0) throw std::logic_error("MappedNpyWriter::commit twice");
   std::string problem;

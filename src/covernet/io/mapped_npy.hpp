@@ -35,6 +35,14 @@ class MappedNpyWriter {
   // faults inside whatever fills the slice. Where the kernel lacks it (before Linux
   // 5.14) the pages fault in as they are written; the contents are the same.
   std::span<std::uint8_t> prepared_slice(std::size_t i);
+  // Copies `bytes` (exactly one slice) into slice i through the file (pwrite) rather than
+  // the map: the kernel then copies into fresh page-cache pages without first zeroing
+  // them and without a fault per page. For a slice built elsewhere this is the cheaper
+  // way in (a 750 kB raster: ~0.17-0.25 ms against ~0.34-0.39 ms for prepared_slice +
+  // memcpy, and the memcpy's cache misses slowed the next render too; docs/raster.md).
+  // Threads may write different slices at once. std::invalid_argument for a wrong size,
+  // InputError naming the file when the write fails.
+  void write_slice(std::size_t i, std::span<const std::uint8_t> bytes);
   // Unmaps, flushes to disk when `sync` (fsync), and renames over the target. The writer
   // is spent afterwards. InputError naming the target on failure.
   void commit(bool sync = true);

@@ -2,7 +2,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <cstring>
 #include <exception>
 #include <mutex>
 #include <set>
@@ -126,20 +125,21 @@ BatchTimes write_npy(const Rasterizer& rasterizer, const std::vector<std::string
                           {tokens.size(), static_cast<std::size_t>(p.rows()), static_cast<std::size_t>(p.cols()), 3});
   const double setup_s = seconds_since(setup_start);
   // Drawn into a per-thread buffer (it stays in cache while the rasterizer goes over it
-  // several times: label image, colours, boxes), then copied into the slice, whose pages
-  // are made present first. Drawing straight into the fresh mapped pages measured slower
-  // (one loaded run: 1.46 ms against 0.59 ms per render; docs/raster.md).
+  // several times: label image, colours, boxes), then handed to the file with pwrite
+  // (MappedNpyWriter::write_slice). Drawing straight into the fresh mapped pages measured
+  // slower (one loaded run: 1.46 ms against 0.59 ms per render), and so did copying into
+  // the map: its page zeroing and faults cost ~0.35 ms a raster, and its cache misses
+  // slowed the next render by ~0.2 ms (docs/raster.md).
   thread_local std::vector<std::uint8_t> buffer;
+  const std::size_t slice_bytes = static_cast<std::size_t>(p.rows()) * static_cast<std::size_t>(p.cols()) * 3;
   const auto per_thread = for_each_token(tokens.size(), o.threads, o.on_progress, [&](std::size_t i, ThreadTimes& t) {
+    buffer.resize(slice_bytes);
     const auto start = Clock::now();
-    const std::span<std::uint8_t> slice = npy.prepared_slice(i);
-    buffer.resize(slice.size());
-    const auto prepared = Clock::now();
     rasterizer.render_into(tokens[i], buffer);
     const auto rendered = Clock::now();
-    std::memcpy(slice.data(), buffer.data(), buffer.size());
-    t.render_s += std::chrono::duration<double>(rendered - prepared).count();
-    t.write_s += std::chrono::duration<double>(prepared - start).count() + seconds_since(rendered);
+    npy.write_slice(i, buffer);
+    t.render_s += std::chrono::duration<double>(rendered - start).count();
+    t.write_s += seconds_since(rendered);
   });
   BatchTimes times = sum(per_thread, o.threads);
   const auto commit_start = Clock::now();

@@ -44,7 +44,7 @@ struct BatchOptions {
 // wall_seconds, less thread start and the final sync).
 struct BatchTimes {
   double render_seconds = 0.0;  // Rasterizer::render_into
-  double write_seconds = 0.0;   // PNG encode + file write, or paging in and copying into the .npy slice; sync included
+  double write_seconds = 0.0;   // PNG encode + file write, or the .npy slice's write (pwrite); sync included
   double sync_seconds = 0.0;    // the part of write_seconds spent flushing to disk at the end
   double wall_seconds = 0.0;    // the whole batch, start to finish
   int threads = 1;

@@ -20,6 +20,7 @@
 #include "covernet/raster/colors.hpp"
 #include "covernet/raster/detail/devkit_canvas.hpp"
 #include "covernet/raster/detail/exact_warp.hpp"
+#include "covernet/raster/detail/label_paint.hpp"
 #include "covernet/raster/detail/polygon_clip.hpp"
 
 namespace covernet::raster {
@@ -108,6 +109,7 @@ struct Scratch {
   cv::Mat labels;         // fast path: the map's label image, rows x cols, CV_8U
   std::vector<std::vector<cv::Point>> rings, holes;
   std::vector<Vec2> points, clipped;  // one ring on its way to pixels
+  std::vector<cv::Point> lane_run;    // fast path: one run of lane segments of one label
 };
 
 Scratch& scratch() {
@@ -419,6 +421,15 @@ bool holes_in_view(const FastView& v, const ns::MapExpansion& map, ns::MapLayer 
   return any;
 }
 
+// Single-channel images made by create() are continuous: one memset, one loop. (Mat::setTo
+// took ~1 instruction a byte here, ~5% of the fast render, most of it the masked form.)
+void clear_u8(cv::Mat& m) { std::memset(m.data, 0, m.total()); }
+void overlay_label(cv::Mat& labels, const cv::Mat& mask, std::uint8_t label) {
+  std::uint8_t* l = labels.data;
+  const std::uint8_t* m = mask.data;
+  for (std::size_t i = 0, n = labels.total(); i < n; ++i) l[i] = m[i] != 0 ? label : l[i];
+}
+
 // Polygon layer `li` into the label image s.labels as label li + 1, over the layers
 // before it (as Rasterizer.combine's foreground: no layer colour is black). A layer with
 // holes is filled as its own mask first (exteriors, then holes cleared, as the devkit's
@@ -430,7 +441,7 @@ void fill_fast_polygon_layer(const FastView& v, const ns::MapExpansion& map, int
   cv::Mat* target_img = &s.labels;
   if (any_holes) {
     s.mask.create(v.rows, v.cols, CV_8U);
-    s.mask.setTo(0);
+    clear_u8(s.mask);
     target_img = &s.mask;
   }
   const cv::Scalar on(li + 1);
@@ -446,12 +457,27 @@ void fill_fast_polygon_layer(const FastView& v, const ns::MapExpansion& map, int
       }
     }
   }
-  if (any_holes) s.labels.setTo(on, s.mask);
+  if (any_holes) overlay_label(s.labels, s.mask, static_cast<std::uint8_t>(li + 1));
 }
 
 // Lanes and lane connectors: 5 px centerlines coloured by heading relative to the agent
 // (the hue of color_by_yaw, binned to kLaneHueBins levels: at most ~3 levels of 255 off).
-void draw_fast_lanes(const FastView& v, const MapData& data, cv::Mat& labels) {
+// Consecutive drawn segments of one label go to one cv::polylines call: its segments are
+// the same ThickLine calls cv::line makes, less the round cap at each inner joint, which
+// the segment before drew already in that label. So the pixels are those of a cv::line
+// per segment (tests/raster/rasterizer_test.cpp checks it), with a third fewer fills. On
+// mini_train the lanes were ~40% of the fast render (a line call per 1 m segment, with two
+// round caps each); this took ~20% off their instructions.
+void draw_fast_lanes(const FastView& v, const MapData& data, cv::Mat& labels, std::vector<cv::Point>& run) {
+  int run_label = -1;
+  auto flush = [&] {
+    if (run.size() >= 2) {
+      const cv::Point* pts = run.data();
+      const int n = static_cast<int>(run.size());
+      cv::polylines(labels, &pts, &n, 1, false, cv::Scalar(run_label), kLaneThicknessPx, cv::LINE_8, kShift);
+    }
+    run.clear();
+  };
   for (auto [layer, lines] : centerline_layers(data)) {
     for (std::uint32_t e : data.map.records_in_box(layer, v.view, ns::QueryMode::kBoundsOverlap)) {
       const auto& poses = (*lines)[e].poses;
@@ -459,32 +485,19 @@ void draw_fast_lanes(const FastView& v, const MapData& data, cv::Mat& labels) {
       Vec2 a = v.to_px(poses[0].position.x, poses[0].position.y);
       for (std::size_t i = 0; i + 1 < poses.size(); ++i) {
         const Vec2 b = v.to_px(poses[i + 1].position.x, poses[i + 1].position.y);
-        if (!v.outside(a, b)) {
-          cv::line(labels, fixed_point(a), fixed_point(b), cv::Scalar(lane_label(v.yaw, poses[i].yaw_rad)),
-                   kLaneThicknessPx, cv::LINE_8, kShift);
+        if (v.outside(a, b)) {
+          flush();
+        } else {
+          const int label = lane_label(v.yaw, poses[i].yaw_rad);
+          if (label != run_label) flush();
+          if (run.empty()) run.push_back(fixed_point(a));
+          run.push_back(fixed_point(b));
+          run_label = label;
         }
         a = b;
       }
+      flush();
     }
-  }
-}
-
-// Labels to colours: one 4-byte store per pixel (its 4th byte is overwritten by the
-// next pixel; the last pixel of a row is stored byte by byte).
-void paint_labels(const cv::Mat& labels, cv::Mat& out) {
-  const auto& palette = label_palette();
-  std::array<std::uint32_t, 256> packed;
-  for (int i = 0; i < 256; ++i) {
-    std::memcpy(&packed[i], palette[i].data(), 3);
-    reinterpret_cast<std::uint8_t*>(&packed[i])[3] = 0;
-  }
-  const int cols = labels.cols;
-  for (int r = 0; r < labels.rows; ++r) {
-    const std::uint8_t* l = labels.ptr<std::uint8_t>(r);
-    std::uint8_t* o = out.ptr<std::uint8_t>(r);
-    for (int c = 0; c + 1 < cols; ++c) std::memcpy(o + 3 * c, &packed[l[c]], 4);
-    const auto& last = palette[l[cols - 1]];
-    std::memcpy(o + 3 * (cols - 1), last.data(), 3);
   }
 }
 
@@ -500,6 +513,20 @@ void fast_box(const FastView& v, const ns::AnnotationRecord& a, cv::Point (&corn
     corners[k] = fixed_point(v.to_px(cx + sl[k] * half_l * ux + sw[k] * half_w * vx,
                                      cy + sl[k] * half_l * uy + sw[k] * half_w * vy));
   }
+}
+
+// Whether a box (fixed-point corners) lies wholly beyond one side of the image, with 2 px
+// to spare: skipping it changes no pixel (a fill stays within its corners' bounding box).
+// The distance test before it keeps a circle around the agent, ~3x the image's area; on
+// mini_train this took ~10% off the agents' fills.
+bool off_image(const cv::Point (&corners)[4], const FastView& v) {
+  constexpr int kMargin = 2 << kShift;
+  const int lo = -kMargin, hi_x = (v.cols << kShift) + kMargin, hi_y = (v.rows << kShift) + kMargin;
+  bool left = true, right = true, above = true, below = true;
+  for (const cv::Point& c : corners) {
+    left &= c.x < lo, right &= c.x > hi_x, above &= c.y < lo, below &= c.y > hi_y;
+  }
+  return left || right || above || below;
 }
 
 }  // namespace
@@ -614,10 +641,11 @@ void Rasterizer::Impl::render_fast(const RasterOptions& p, ns::RecordIndex targe
   const FastView v = fast_view(p, ann, out.rows, out.cols);
   const auto data = map_data(tables.map_name_of_sample(ann.sample));
   s.labels.create(v.rows, v.cols, CV_8U);
-  s.labels.setTo(0);
+  clear_u8(s.labels);
   for (int li = 0; li < 3; ++li) fill_fast_polygon_layer(v, data->map, li, s);
-  draw_fast_lanes(v, *data, s.labels);
-  paint_labels(s.labels, out);
+  draw_fast_lanes(v, *data, s.labels, s.lane_run);
+  static const detail::LabelPainter painter(label_palette());
+  painter.paint(s.labels, out);
   draw_fast_agents(p, target, v, out);
 }
 
@@ -633,8 +661,9 @@ void Rasterizer::Impl::draw_fast_agents(const RasterOptions& p, ns::RecordIndex 
       if (std::hypot(a.translation[0] - v.x0, a.translation[1] - v.y0) > view_radius_m + half_w + half_l + 1.0) {
         continue;
       }
-      const Rgb color = box_color(t, i, p.fade);
+      const Rgb color = box_color(t, i, p.fade);  // before any skip: an unknown category fails alike
       fast_box(v, a, corners);
+      if (off_image(corners, v)) continue;
       cv::fillConvexPoly(out, corners, 4, scalar_u8(color), cv::LINE_8, kShift);
     }
   }
