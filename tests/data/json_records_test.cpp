@@ -1,4 +1,4 @@
-#include "covernet/data/nuscenes/json_records.hpp"
+#include "covernet/data/nuscenes/detail/json_records.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "covernet/data/nuscenes/mapped_file.hpp"
+#include "covernet/data/nuscenes/detail/mapped_file.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
-#include "covernet/data/nuscenes/json_records.hpp"
+#include "covernet/data/nuscenes/detail/json_records.hpp"
 #include "covernet/io/atomic_file.hpp"
 
 namespace covernet::data::nuscenes {

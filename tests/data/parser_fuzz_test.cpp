@@ -19,7 +19,7 @@
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/data/agent_sample.hpp"
-#include "covernet/data/nuscenes/json_records.hpp"
+#include "covernet/data/nuscenes/detail/json_records.hpp"
 #include "covernet/data/nuscenes/map_expansion.hpp"
 #include "covernet/data/nuscenes/predict_helper.hpp"
 #include "covernet/data/nuscenes/spatial_index.hpp"

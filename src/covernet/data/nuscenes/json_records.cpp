@@ -1,4 +1,4 @@
-#include "covernet/data/nuscenes/json_records.hpp"
+#include "covernet/data/nuscenes/detail/json_records.hpp"
 
 #include <array>
 #include <atomic>
@@ -13,7 +13,7 @@
 #include <utility>
 
 #include "covernet/core/error.hpp"
-#include "covernet/data/nuscenes/mapped_file.hpp"
+#include "covernet/data/nuscenes/detail/mapped_file.hpp"
 
 namespace covernet::data::nuscenes {
 

@@ -1,4 +1,4 @@
-#include "covernet/data/nuscenes/mapped_file.hpp"
+#include "covernet/data/nuscenes/detail/mapped_file.hpp"
 
 #include <fcntl.h>
 #include <signal.h>

@@ -11,7 +11,7 @@
 #include "covernet/core/error.hpp"
 #include "covernet/core/safe_name.hpp"
 #include "covernet/data/nuscenes/detail/memory_hints.hpp"
-#include "covernet/data/nuscenes/json_records.hpp"
+#include "covernet/data/nuscenes/detail/json_records.hpp"
 
 namespace covernet::data::nuscenes {
 
