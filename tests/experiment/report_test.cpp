@@ -110,6 +110,28 @@ std::vector<std::string> models_of(const std::vector<const json*>& rows) {
 
 json row_of(const std::string& model, const std::string& kind) { return {{"model", model}, {"kind", kind}}; }
 
+TEST(ReportSets, HeldOutFigurePlotsEveryKindThatHasCoverage) {
+  // Two fixed sets, a hybrid and a speed-conditioned one (its x is the per-agent mean, not
+  // its largest bin); the plot's pixels are viz's business (tests/viz). A set without
+  // coverage is left out, and with none left there is no figure.
+  const std::vector<json> sets = {
+      {{"name", "fixed_eps2"}, {"kind", "fixed"}, {"k", 40}, {"val_coverage", {{{"covered", 0.6}}, {{"covered", 0.9}}}}},
+      {{"name", "fixed_eps4"}, {"kind", "fixed"}, {"k", 3}, {"val_coverage", {{{"covered", 0.25}}, {{"covered", 0.75}}}}},
+      {{"name", "hybrid_eps4"}, {"kind", "hybrid"}, {"k", 12}, {"val_coverage", {{{"covered", 0.4}}, {{"covered", 0.8}}}}},
+      {{"name", "speed"}, {"kind", "speed_conditioned"}, {"k", 900}, {"elements_per_agent_mean", 300.0},
+       {"val_coverage", {{{"covered", 0.7}}, {{"covered", 0.95}}}}},
+      {{"name", "no_coverage"}, {"kind", "dynamic"}, {"k", 5}}};
+  const fs::path dir = testing::temp_dir("report_pareto");
+  ASSERT_TRUE(write_sets_pareto(sets, {2.0, 4.0}, 0, dir / "at2.png"));
+  ASSERT_TRUE(write_sets_pareto(sets, {2.0, 4.0}, 1, dir / "at4.png"));
+  const raster::Image two = raster::read_png(dir / "at2.png"), four = raster::read_png(dir / "at4.png");
+  EXPECT_EQ(std::pair(two.cols, two.rows), (std::pair{800, 560}));
+  EXPECT_NE(two.rgb, four.rgb);  // other coverages, another plot
+  EXPECT_FALSE(write_sets_pareto({sets.back()}, {2.0, 4.0}, 0, dir / "none.png"));
+  EXPECT_FALSE(fs::exists(dir / "none.png"));
+  EXPECT_FALSE(write_sets_pareto(sets, {2.0, 4.0, 8.0}, 2, dir / "none.png"));  // no coverage at 8 m
+}
+
 TEST(ReportExamples, ConfiguredModelsInTheirOrder) {
   const std::vector<json> rows = {row_of("cv", "constant_velocity_heading"), row_of("oracle", "physics_oracle"),
                                   row_of("net", "covernet")};
@@ -186,8 +208,10 @@ class WriteReport : public ::testing::Test {
 
 TEST_F(WriteReport, WritesTheFilesItLists) {
   const std::vector<std::string> written = write_report(in_);
-  const std::set<std::string> expected = {"figures/coverage_curve.png", "figures/hit_rate_vs_k.png",
-                                          "figures/set_fixed_eps4.png", "results.md", "results.json", "index.html"};
+  const std::set<std::string> expected = {"figures/coverage_curve.png",    "figures/sets_heldout_2m.png",
+                                          "figures/sets_heldout_4m.png",   "figures/hit_rate_vs_k.png",
+                                          "figures/set_fixed_eps4.png",    "results.md",
+                                          "results.json",                  "index.html"};
   EXPECT_EQ(std::set<std::string>(written.begin(), written.end()), expected);
   EXPECT_EQ(written.size(), expected.size());
   for (const auto& f : written) EXPECT_TRUE(fs::exists(dir_ / f)) << f;
@@ -204,6 +228,7 @@ TEST_F(WriteReport, FiguresHaveTheirSizes) {
   // The line plots at viz's default 800 x 560; the set pictures at 420 x 480.
   EXPECT_EQ(size_of("figures/coverage_curve.png"), (std::pair{800, 560}));
   EXPECT_EQ(size_of("figures/hit_rate_vs_k.png"), (std::pair{800, 560}));
+  EXPECT_EQ(size_of("figures/sets_heldout_2m.png"), (std::pair{800, 560}));
   EXPECT_EQ(size_of("figures/set_fixed_eps4.png"), (std::pair{420, 480}));
 }
 
@@ -224,7 +249,8 @@ TEST_F(WriteReport, ResultsJsonHoldsTheInputsAndTheFigures) {
     files.push_back(f.at("file"));
     EXPECT_FALSE(f.at("caption").get<std::string>().empty()) << f;
   }
-  EXPECT_EQ(files, (std::vector<std::string>{"figures/coverage_curve.png", "figures/hit_rate_vs_k.png",
+  EXPECT_EQ(files, (std::vector<std::string>{"figures/coverage_curve.png", "figures/sets_heldout_2m.png",
+                                             "figures/sets_heldout_4m.png", "figures/hit_rate_vs_k.png",
                                              "figures/set_fixed_eps4.png"}));
 }
 
@@ -238,6 +264,11 @@ TEST_F(WriteReport, ResultsMarkdownHasTheTablesThePendingListAndTheFigures) {
   EXPECT_NE(md.find("| fixed_eps4 | fixed | 4 | 3 | 25.0% | 75.0% |\n"), std::string::npos) << md;
   EXPECT_NE(md.find("](figures/coverage_curve.png)"), std::string::npos) << md;
   EXPECT_NE(md.find("](figures/hit_rate_vs_k.png)"), std::string::npos) << md;
+  EXPECT_NE(md.find("### Sets on futures they never saw: val coverage within 2 m against elements per agent\n\n"
+                    "![Sets on futures they never saw: val coverage within 2 m against elements per agent]"
+                    "(figures/sets_heldout_2m.png)"),
+            std::string::npos)
+      << md;
   EXPECT_NE(md.find("### Fig. 7: trajectory sets\n\n![fixed_eps4: 3 trajectories (eps 4 m)](figures/set_fixed_eps4.png)"),
             std::string::npos)
       << md;

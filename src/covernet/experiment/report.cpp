@@ -363,6 +363,41 @@ json split_roles_json(const DataConfig& d) {
 
 }  // namespace
 
+// The share of the val futures (from
+// scenes the sets were not built from) within `coverage_epsilons_m[which]` of the set,
+// against the elements an agent gets: k, or a speed-conditioned set's mean over the val
+// agents (its k is the largest bin). One line per kind, its sets in order of size.
+bool write_sets_pareto(const std::vector<json>& sets, const std::vector<double>& coverage_epsilons_m,
+                       std::size_t which, const fs::path& out) {
+  std::map<std::string, std::vector<std::pair<double, double>>> by_kind;  // kind -> (elements, covered)
+  for (const json& s : sets) {
+    if (!s.contains("val_coverage") || s.at("val_coverage").size() <= which) continue;
+    const double elements = s.contains("elements_per_agent_mean") ? s.at("elements_per_agent_mean").get<double>()
+                                                                   : s.at("k").get<double>();
+    by_kind[s.at("kind").get<std::string>()].push_back(
+        {elements, s.at("val_coverage")[which].at("covered").get<double>()});
+  }
+  if (by_kind.empty()) return false;
+  std::vector<viz::LineSeries> series;
+  for (auto& [kind, points] : by_kind) {
+    std::sort(points.begin(), points.end());
+    viz::LineSeries line{kind, {}, {}, std::nullopt, /*markers=*/true, /*dashed=*/false};
+    for (const auto& [x, y] : points) {
+      line.x.push_back(x);
+      line.y.push_back(y);
+    }
+    series.push_back(std::move(line));
+  }
+  viz::LinePlotOptions o;
+  o.title = "Held-out coverage: val futures within " + format_number(coverage_epsilons_m[which]) +
+            " m of the set, against its size";
+  o.x_label = "elements per agent (speed-conditioned: mean over the val agents)";
+  o.y_label = "fraction of val futures covered";
+  o.legend_at = "lower right";
+  viz::draw_line_plot(series, o).save_png(out);
+  return true;
+}
+
 std::string sets_markdown(const std::vector<json>& sets, const std::vector<double>& coverage_epsilons_m) {
   std::ostringstream md;
   md << "| set | kind | epsilon (m) | size |";
@@ -459,6 +494,14 @@ std::vector<std::string> write_report(const ReportInput& in) {
 
   if (write_curve(in.curve, figures / "coverage_curve.png")) {
     figure_list.push_back({"figures/coverage_curve.png", "Fig. 5: set size for 100% coverage of the train futures"});
+  }
+  for (std::size_t i = 0; i < config.sets.coverage_epsilons_m.size(); ++i) {
+    const std::string eps = format_number(config.sets.coverage_epsilons_m[i]);
+    const std::string rel = "figures/sets_heldout_" + eps + "m.png";
+    if (write_sets_pareto(in.sets, config.sets.coverage_epsilons_m, i, in.run_dir / rel)) {
+      figure_list.push_back({rel, "Sets on futures they never saw: val coverage within " + eps +
+                                      " m against elements per agent"});
+    }
   }
   if (write_hit_rate(in.rows, d, figures / "hit_rate_vs_k.png")) {
     figure_list.push_back({"figures/hit_rate_vs_k.png", "Fig. 6: HitRate_{k," + format_number(d) + "m} versus k"});

@@ -56,6 +56,13 @@ std::string markdown_table(const std::vector<nlohmann::json>& rows, double hit_d
 // percentage with 1 decimal, one column per coverage epsilon).
 std::string sets_markdown(const std::vector<nlohmann::json>& sets, const std::vector<double>& coverage_epsilons_m);
 
+// The held-out view of every set family (issue 17): figures/sets_heldout_<d>m.png plots,
+// for d = coverage_epsilons_m[which], each set's val coverage within d against the
+// elements an agent gets (k; a speed-conditioned set's mean over the val agents), one
+// line per kind. Sets without val coverage are left out; false when none is left.
+bool write_sets_pareto(const std::vector<nlohmann::json>& sets, const std::vector<double>& coverage_epsilons_m,
+                       std::size_t which, const std::filesystem::path& out);
+
 // Fig. 4's columns: the rows of evaluation.example_models in that order; without them,
 // up to four rows, learned models (covernet, mtp, multipath) first, shown in row order.
 std::vector<const nlohmann::json*> example_rows(const EvaluationConfig& evaluation,
