@@ -360,6 +360,54 @@ TEST(ExperimentConfig, SetFilesAreSetsOfTheStudy) {
   EXPECT_NE(error_of(j).find("cfg.json: sets.files[1].path: is required"), std::string::npos) << error_of(j);
 }
 
+TEST(ExperimentConfig, SpeedConditionedSetsAreBuiltAsConfigured) {
+  json j = minimal();
+  j["sets"] = {{"speed_epsilons_m", {2, 1.5}},
+               {"speed", {{"family", "fixed"}, {"mirror", true}, {"scales", {0.9, 1.1}},
+                          {"rotations_deg", {-2, 2}}, {"min_gain", 2}}}};
+  j["models"].push_back({{"name", "cn"}, {"kind", "covernet"}, {"set", "speed_eps2"}});
+  const ExperimentConfig c = parse_experiment_config(j, "cfg.json");
+  EXPECT_EQ(c.sets.speed.family, "fixed");
+  EXPECT_TRUE(c.sets.speed.augment.mirror);
+  EXPECT_EQ(c.sets.speed.augment.scales, (std::vector<double>{0.9, 1.1}));
+  EXPECT_EQ(c.sets.speed.augment.rotations_deg, (std::vector<double>{-2, 2}));
+  EXPECT_EQ(c.sets.speed.min_gain, 2u);
+  const auto specs = set_specs(c.sets);
+  ASSERT_GE(specs.size(), 2u);
+  const SetSpec& two = specs[specs.size() - 2];
+  EXPECT_EQ(two.name, "speed_eps2");
+  EXPECT_TRUE(two.speed_conditioned);
+  EXPECT_EQ(two.kind, SetKind::kDynamic);  // state-dependent, a set JSON
+  EXPECT_EQ(two.file(), "sets/speed_eps2.json");
+  EXPECT_EQ(specs.back().name, "speed_eps1.5");
+  EXPECT_FALSE(specs.front().speed_conditioned);
+  EXPECT_EQ(c.find_model("cn")->training.model.trajectory_set, "sets/speed_eps2.json");
+  EXPECT_EQ(to_json(c.sets).at("speed").at("rotations_deg"), json({-2, 2}));
+  // Defaults: none built, fixed bins, no augmentation.
+  const ExperimentConfig d = parse_experiment_config(minimal(), "cfg.json");
+  EXPECT_TRUE(d.sets.speed_epsilons_m.empty());
+  EXPECT_EQ(d.sets.speed.family, "fixed");
+  EXPECT_TRUE(d.sets.speed.augment.empty());
+  // The library's rules, with the field's path.
+  j["sets"]["speed"]["family"] = "joint";
+  EXPECT_NE(error_of(j).find("cfg.json: sets.speed.family: 'joint' is not one of fixed, hybrid"), std::string::npos)
+      << error_of(j);
+  j["sets"]["speed"]["family"] = "hybrid";
+  EXPECT_NE(error_of(j).find("sets.speed.min_gain: min_gain = 2: applies to fixed bins only"), std::string::npos)
+      << error_of(j);
+  j["sets"]["speed"]["min_gain"] = 1;
+  j["sets"]["speed"]["scales"] = {1.0};
+  EXPECT_NE(error_of(j).find("sets.speed.augment: "), std::string::npos) << error_of(j);
+  j["sets"]["speed"]["scales"] = {0.9};
+  j["sets"]["speed"]["rotations_deg"] = {"two"};
+  EXPECT_NE(error_of(j).find("sets.speed.rotations_deg: expected numbers"), std::string::npos) << error_of(j);
+  j["sets"]["speed"].erase("rotations_deg");
+  j["sets"]["speed"]["overlap"] = 1;
+  EXPECT_NE(error_of(j).find("sets.speed.overlap"), std::string::npos) << error_of(j);  // unknown key
+  j["sets"]["speed"].erase("overlap");
+  EXPECT_EQ(error_of(j), "");
+}
+
 TEST(ExperimentConfig, NullIsRefusedAsInTheTrainingConfig) {
   json j = minimal();
   j["evaluation"] = {{"max_samples", nullptr}};

@@ -15,6 +15,7 @@
 #include "covernet/predict/submission.hpp"
 #include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
+#include "covernet/trajset/augment.hpp"
 #include "covernet/trajset/speed_conditioned_set.hpp"
 #include "tiny_config.hpp"
 
@@ -195,6 +196,14 @@ TEST_F(ExperimentRun, AChangedEvaluationRerunsOnlyEvaluationAndReport) {
   fs::remove_all(d);
 }
 
+// A finished study's train or val futures and their speeds (RUN_DIR/sets/<prefix>_*.npy).
+std::pair<trajset::TrajectorySet, std::vector<float>> study_futures(const fs::path& run_dir, const std::string& prefix) {
+  const io::NpyArray<float> states = io::read_npy_f32(run_dir / "sets" / (prefix + "_states.npy"));
+  trajset::TrajectorySet futures = trajset::read_trajectory_set(run_dir / "sets" / (prefix + "_futures.npy"));
+  std::vector<float> speeds = trajset::speeds_from_states(states.values, futures.size(), prefix);
+  return {std::move(futures), std::move(speeds)};
+}
+
 TEST_F(ExperimentRun, SetFilesJoinTheStudyNextToTheSetsItBuilds) {
   const fs::path d = testing::temp_dir("experiment_set_files");
   fs::copy(*dir_, d, fs::copy_options::recursive);
@@ -203,12 +212,7 @@ TEST_F(ExperimentRun, SetFilesJoinTheStudyNextToTheSetsItBuilds) {
   fs::copy_file(d / "sets" / "fixed_eps8.npy", mine / "mine.npy");
   fs::copy_file(d / "sets" / "hybrid_eps4.json", mine / "mine.json");
   // A speed-conditioned set of the study's train futures (trajset speed), two bins.
-  auto futures_of = [&](const std::string& prefix) {
-    const io::NpyArray<float> states = io::read_npy_f32(d / "sets" / (prefix + "_states.npy"));
-    trajset::TrajectorySet futures = trajset::read_trajectory_set(d / "sets" / (prefix + "_futures.npy"));
-    std::vector<float> speeds = trajset::speeds_from_states(states.values, futures.size(), prefix);
-    return std::pair{std::move(futures), std::move(speeds)};
-  };
+  auto futures_of = [&](const std::string& prefix) { return study_futures(d, prefix); };
   const auto [train_futures, train_speeds] = futures_of("train");
   trajset::SpeedConditionedOptions so;
   so.edges_mps = {5.0};
@@ -269,6 +273,50 @@ TEST_F(ExperimentRun, SetFilesJoinTheStudyNextToTheSetsItBuilds) {
   }
   fs::remove_all(d);
   fs::remove_all(mine);
+}
+
+TEST_F(ExperimentRun, SpeedConditionedSetsAreBuiltByTheStudy) {
+  const fs::path d = testing::temp_dir("experiment_speed_sets");
+  fs::copy(*dir_, d, fs::copy_options::recursive);
+  json j = testing::tiny_experiment_config(built_with_training());
+  j["sets"]["speed_epsilons_m"] = {4};
+  j["sets"]["speed"] = {{"mirror", true}, {"scales", {1.1}}};
+  const json summary = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
+  EXPECT_EQ(stages_that(summary, "ran"), (std::set<std::string>{"set/speed_eps4", "report"}));
+  const json built = json::parse(io::read_file(d / "stages" / "set.speed_eps4.done.json")).at("summary");
+  // The same set built by hand from the study's train futures, augmented the same way
+  // (x2 mirrored, x2 scaled), measured on its val futures.
+  auto futures_of = [&](const std::string& prefix) { return study_futures(d, prefix); };
+  const auto [train_futures, train_speeds] = futures_of("train");
+  const auto [val_futures, val_speeds] = futures_of("val");
+  trajset::AugmentOptions augment;
+  augment.mirror = true;
+  augment.scales = {1.1};
+  const trajset::AugmentedSpeeds from = trajset::augment_with_speeds(train_futures, train_speeds, augment);
+  ASSERT_EQ(from.futures.size(), 4 * train_futures.size());
+  trajset::SpeedConditionedOptions so;
+  so.epsilon_m = 4.0;
+  so.show_progress = false;
+  const trajset::SpeedConditionedSet by_hand =
+      trajset::build_speed_conditioned_set(from.futures, from.speeds_mps, {}, so);
+  EXPECT_EQ(built.at("kind"), "speed_conditioned");
+  EXPECT_EQ(built.at("k"), by_hand.max_size());
+  EXPECT_EQ(built.at("bins"), by_hand.bins.size());
+  EXPECT_EQ(built.at("n_built_from"), from.futures.size());
+  const std::vector<double> at = tiny().sets.coverage_epsilons_m;
+  const trajset::StateCoverage expected =
+      trajset::coverage_of_speed_conditioned_set(by_hand, val_futures, val_speeds, at, trajset::Metric::kMax, false);
+  EXPECT_DOUBLE_EQ(built.at("elements_per_agent_mean").get<double>(), expected.mean_elements);
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    EXPECT_DOUBLE_EQ(built.at("val_coverage")[i].at("covered").get<double>(), expected.covered[i]);
+  }
+  EXPECT_EQ(trajset::read_speed_conditioned_set(d / "sets" / "speed_eps4.json").max_size(), by_hand.max_size());
+  EXPECT_NE(io::read_file(d / "results.md").find("| speed_eps4 | speed_conditioned | 4 |"), std::string::npos);
+  // Other options, another set: the stage runs again.
+  j["sets"]["speed"]["scales"] = {1.2};
+  const json again = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
+  EXPECT_EQ(stages_that(again, "ran"), (std::set<std::string>{"set/speed_eps4", "report"}));
+  fs::remove_all(d);
 }
 
 TEST(Experiment, AnInterruptedRunResumesWhereItStopped) {

@@ -60,5 +60,27 @@ TEST(Augment, OptionsAndStatesAreChecked) {
   EXPECT_THROW(augment_futures(kOne, std::vector<float>{1.0f, 2.0f}, {}), InputError);
 }
 
+TEST(Augment, WithSpeedsCarriesEachFuturesSpeed) {
+  // Two one-point futures at 3 and 5 m/s; mirrored, and scaled by 2: variants in the order
+  // {as is, mirrored} x {1, 2}, the speed doubled by the scale and kept by the mirror.
+  const TrajectorySet two(2, 1, {1.0f, 4.0f, -2.0f, 6.0f});
+  const std::vector<float> speeds = {3.0f, 5.0f};
+  AugmentOptions o;
+  o.mirror = true;
+  o.scales = {2.0};
+  const AugmentedSpeeds a = augment_with_speeds(two, speeds, o);
+  ASSERT_EQ(a.futures.size(), 8u);
+  EXPECT_EQ(a.speeds_mps, (std::vector<float>{3, 5, 6, 10, 3, 5, 6, 10}));
+  EXPECT_EQ(a.futures.trajectory(2)[0], 2.0f);   // scaled
+  EXPECT_EQ(a.futures.trajectory(2)[1], 8.0f);
+  EXPECT_EQ(a.futures.trajectory(5)[0], 2.0f);   // mirrored: -(-2)
+  EXPECT_EQ(a.futures.trajectory(7)[0], 4.0f);   // mirrored and scaled
+  EXPECT_EQ(a.futures.trajectory(7)[1], 12.0f);
+  const AugmentedSpeeds none = augment_with_speeds(two, speeds, {});
+  EXPECT_EQ(none.futures.values(), two.values());
+  EXPECT_EQ(none.speeds_mps, speeds);
+  EXPECT_THROW(augment_with_speeds(two, std::vector<float>{3.0f}, o), InputError);
+}
+
 }  // namespace
 }  // namespace covernet::trajset

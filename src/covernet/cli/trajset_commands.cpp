@@ -445,12 +445,9 @@ void add_augment_flags(CLI::App* c, AugmentOptions& a, const std::string& prefix
 void augment_input(DynamicInput& in, const AugmentOptions& augment, const std::string& flags) {
   if (augment.empty()) return;
   if (const std::string p = augment.validate(); !p.empty()) throw InputError(flags + ": " + p);
-  std::vector<float> states(3 * in.candidates.size(), 0.0f);
-  for (std::size_t i = 0; i < in.candidates.size(); ++i) states[3 * i] = in.speeds[i];
-  AugmentedFutures a = augment_futures(in.candidates, states, augment);
+  AugmentedSpeeds a = augment_with_speeds(in.candidates, in.speeds, augment);
   in.candidates = std::move(a.futures);
-  in.speeds.resize(in.candidates.size());
-  for (std::size_t i = 0; i < in.speeds.size(); ++i) in.speeds[i] = a.states[3 * i];
+  in.speeds = std::move(a.speeds_mps);
 }
 
 struct SpeedArgs {

@@ -4,11 +4,13 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 
 #include "covernet/config/json_reader.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/core/safe_name.hpp"
 #include "covernet/io/json_file.hpp"
+#include "covernet/trajset/speed_conditioned_set.hpp"
 
 namespace covernet::experiment {
 
@@ -98,6 +100,31 @@ SetsConfig parse_sets(ObjectReader& r) {
   r.integers("dynamic_sizes", s.dynamic_sizes, 1, 100000);
   r.number("dynamic_sizes_epsilon_m", s.dynamic_sizes_epsilon_m, 0.0, /*min_exclusive=*/true);
   r.numbers("hybrid_epsilons_m", s.hybrid_epsilons_m);
+  r.numbers("speed_epsilons_m", s.speed_epsilons_m);
+  if (std::optional<ObjectReader> sp = r.object("speed")) {
+    sp->string("family", s.speed.family);
+    sp->boolean("mirror", s.speed.augment.mirror);
+    sp->numbers("scales", s.speed.augment.scales);
+    // Rotations may be negative: a list of finite numbers, checked with the rest below.
+    if (const nlohmann::json* rot = sp->get("rotations_deg")) {
+      if (!rot->is_array()) sp->fail("rotations_deg", "expected an array of degrees, got " + io::json_excerpt(*rot));
+      for (const nlohmann::json& v : *rot) {
+        if (!v.is_number()) sp->fail("rotations_deg", "expected numbers, got " + io::json_excerpt(v));
+        s.speed.augment.rotations_deg.push_back(v.get<double>());
+      }
+    }
+    sp->integer("min_gain", s.speed.min_gain, 1);
+    // The library's own rules (a spelling it knows, augmentation it can do, min_gain only
+    // where it applies), as `covernet trajset speed` checks them.
+    const std::optional<trajset::BinFamily> family = trajset::parse_bin_family(s.speed.family);
+    if (!family) sp->fail("family", "'" + s.speed.family + "' is not one of fixed, hybrid");
+    if (const std::string p = s.speed.augment.validate(); !p.empty()) sp->fail("augment", p);
+    trajset::SpeedConditionedOptions o;
+    o.family = *family;
+    o.min_gain = s.speed.min_gain;
+    if (const std::string p = o.validate(); !p.empty()) sp->fail("min_gain", p);
+    sp->finish();
+  }
   r.numbers("curve_epsilons_m", s.curve_epsilons_m);
   r.numbers("coverage_epsilons_m", s.coverage_epsilons_m);
   r.numbers("picture_speeds_mps", s.picture_speeds_mps, /*allow_zero=*/true);
@@ -329,6 +356,9 @@ std::vector<SetSpec> set_specs(const SetsConfig& sets) {
     out.push_back({"dynamic_k" + std::to_string(k), SetKind::kDynamic, sets.dynamic_sizes_epsilon_m, k, {}});
   }
   for (double e : sets.hybrid_epsilons_m) out.push_back({"hybrid_eps" + format_number(e), SetKind::kHybrid, e, 0, {}});
+  for (double e : sets.speed_epsilons_m) {
+    out.push_back({"speed_eps" + format_number(e), SetKind::kDynamic, e, 0, {}, /*speed_conditioned=*/true});
+  }
   for (const SetFileEntry& f : sets.files) {
     // A set JSON is dynamic or hybrid (the file says which); anything else a fixed set.
     const bool json_file = f.path.extension() == ".json";
@@ -404,6 +434,14 @@ json to_json(const EvaluationConfig& e) {
           {"top_modes", e.top_modes},     {"off_road", e.off_road}};
 }
 
+json to_json(const SpeedSetsConfig& s) {
+  return {{"family", s.family},
+          {"mirror", s.augment.mirror},
+          {"scales", s.augment.scales},
+          {"rotations_deg", s.augment.rotations_deg},
+          {"min_gain", s.min_gain}};
+}
+
 json to_json(const SetsConfig& s) {
   return {{"fixed_epsilons_m", s.fixed_epsilons_m},
           {"fixed_sizes", s.fixed_sizes},
@@ -411,6 +449,8 @@ json to_json(const SetsConfig& s) {
           {"dynamic_sizes", s.dynamic_sizes},
           {"dynamic_sizes_epsilon_m", s.dynamic_sizes_epsilon_m},
           {"hybrid_epsilons_m", s.hybrid_epsilons_m},
+          {"speed_epsilons_m", s.speed_epsilons_m},
+          {"speed", to_json(s.speed)},
           {"curve_epsilons_m", s.curve_epsilons_m},
           {"coverage_epsilons_m", s.coverage_epsilons_m},
           {"picture_speeds_mps", s.picture_speeds_mps},

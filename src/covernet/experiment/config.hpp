@@ -23,7 +23,8 @@
 // Trajectory sets are named by what builds them: fixed_eps<E> (greedy cover at E m),
 // fixed_k<K> (the greedy cover with at most K elements: the smallest E found by
 // bisection, MultiPath's fixed anchors), dynamic_eps<E>, dynamic_k<K> (at most K
-// profiles), hybrid_eps<E>; E printed as %g ("fixed_eps2.5"). Models name their set.
+// profiles), hybrid_eps<E>, speed_eps<E> (a speed-conditioned set: a cover per speed
+// bin, sets.speed says how); E printed as %g ("fixed_eps2.5"). Models name their set.
 
 #include <cstddef>
 #include <cstdint>
@@ -36,6 +37,7 @@
 #include "covernet/config/kinds.hpp"
 #include "covernet/config/splits.hpp"
 #include "covernet/config/train_config.hpp"
+#include "covernet/trajset/augment.hpp"
 
 namespace covernet::experiment {
 
@@ -70,6 +72,15 @@ struct SetFileEntry {
   std::filesystem::path path;  // as written (relative to the working directory)
 };
 
+// How the speed-conditioned sets speed_eps<E> are built (trajset/speed_conditioned_set.hpp,
+// beyond the paper): each speed bin a fixed greedy cover or a joint hybrid, from the train
+// futures augmented (trajset/augment.hpp) so that unseen places are covered better.
+struct SpeedSetsConfig {
+  std::string family = "fixed";   // fixed | hybrid (trajset::BinFamily's spellings)
+  trajset::AugmentOptions augment;  // mirror, scales, rotations_deg (none by default)
+  std::size_t min_gain = 1;         // fixed bins: stop at picks covering fewer new futures
+};
+
 struct SetsConfig {
   std::vector<double> fixed_epsilons_m{2.0, 4.0, 8.0};
   std::vector<int> fixed_sizes;             // fixed_k<K>: MultiPath's fixed anchors
@@ -77,6 +88,8 @@ struct SetsConfig {
   std::vector<int> dynamic_sizes;           // dynamic_k<K>: dynamic anchors
   double dynamic_sizes_epsilon_m = 2.0;     // the epsilon dynamic_k<K> is pruned at
   std::vector<double> hybrid_epsilons_m{4.0};
+  std::vector<double> speed_epsilons_m;  // speed_eps<E> (none by default)
+  SpeedSetsConfig speed;
   std::vector<double> curve_epsilons_m{1.0, 2.0, 3.0, 4.0, 5.0, 8.0};  // Fig. 5
   std::vector<double> coverage_epsilons_m{1.0, 2.0, 4.0};  // coverage of the val futures
   std::vector<double> picture_speeds_mps{2.0, 8.0, 15.0};  // Fig. 7 dynamic pictures
@@ -138,6 +151,7 @@ struct SetSpec {
   double epsilon_m = 0.0;   // 0 for the _k sets of fixed kind (found by bisection)
   int max_size = 0;         // _k sets: at most this many elements
   std::filesystem::path source;  // a set read from this file (SetsConfig::files); empty: built
+  bool speed_conditioned = false;  // speed_eps<E>: kind kDynamic (a set JSON), SetsConfig::speed
   std::string file() const; // relative to RUN_DIR: sets/<name>.npy | .json
 };
 std::vector<SetSpec> set_specs(const SetsConfig& sets);
@@ -153,6 +167,7 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path);
 nlohmann::json to_json(const DataConfig& data);
 nlohmann::json to_json(const ModelEntry& model);
 nlohmann::json to_json(const EvaluationConfig& evaluation);
+nlohmann::json to_json(const SpeedSetsConfig& speed);
 nlohmann::json to_json(const SetsConfig& sets);
 // The whole config, canonical (RUN_DIR/config.json).
 nlohmann::json to_json(const ExperimentConfig& config);

@@ -233,6 +233,7 @@ class Experiment {
   void stage_sets();
   std::vector<double> build_fixed_set(const SetSpec& spec, const Futures& train, const Futures& val, json& summary);
   std::vector<double> import_set(const SetSpec& spec, const Futures& val, json& summary);
+  std::vector<double> build_speed_set(const SetSpec& spec, const Futures& train, const Futures& val, json& summary);
   std::vector<double> build_dynamic_set(const SetSpec& spec, const Futures& train, const Futures& val,
                                         json& summary);
   void stage_curve();
@@ -492,6 +493,37 @@ std::vector<double> Experiment::build_dynamic_set(const SetSpec& spec, const Fut
   return trajset::nearest_in_dynamic_set(set, val.futures, val.speeds);
 }
 
+// A speed-conditioned set (sets.speed) of the train futures, augmented, written to its
+// file; returns each val future's distance to the set of its own speed's bin at that speed.
+std::vector<double> Experiment::build_speed_set(const SetSpec& spec, const Futures& train, const Futures& val,
+                                                json& summary) {
+  const SpeedSetsConfig& sp = config_.sets.speed;
+  const std::size_t horizon = train.futures.horizon();
+  const auto profiles = control_profiles(config_.sets, horizon, config_.source);
+  const trajset::AugmentedSpeeds from = trajset::augment_with_speeds(train.futures, train.speeds, sp.augment);
+  trajset::SpeedConditionedOptions o;
+  o.family = *trajset::parse_bin_family(sp.family);  // checked when the config was read
+  o.epsilon_m = spec.epsilon_m;
+  o.min_gain = sp.min_gain;
+  o.hybrid.dynamic = dynamic_options(spec.epsilon_m, horizon, options_.show_progress);
+  o.show_progress = options_.show_progress;
+  const trajset::SpeedConditionedSet set =
+      trajset::build_speed_conditioned_set(from.futures, from.speeds_mps, profiles, o);
+  maybe_fail(hooks_, "set/" + spec.name);
+  trajset::write_speed_conditioned_set(run_dir() / spec.file(), set);
+  const trajset::StateCoverage c = trajset::coverage_of_speed_conditioned_set(
+      set, val.futures, val.speeds, config_.sets.coverage_epsilons_m, trajset::Metric::kMax, false);
+  summary["kind"] = "speed_conditioned";
+  summary["epsilon_m"] = spec.epsilon_m;
+  summary["family"] = sp.family;
+  summary["bins"] = set.bins.size();
+  summary["n_built_from"] = from.futures.size();
+  // K (the model's classes) is the largest bin; an agent gets its own bin's elements.
+  summary["k"] = set.max_size();
+  summary["elements_per_agent_mean"] = c.mean_elements;
+  return c.nearest.distance_m;
+}
+
 // A set read from a file (published .pkl, any .npy, a set JSON), written into RUN_DIR in
 // the study's own format; returns each val future's distance to it.
 std::vector<double> Experiment::import_set(const SetSpec& spec, const Futures& val, json& summary) {
@@ -548,6 +580,7 @@ void Experiment::stage_sets() {
                    {"max_size", spec.max_size},
                    {"control_grid", spec.kind == SetKind::kFixed ? std::string() : config_.sets.control_grid},
                    {"coverage_epsilons_m", config_.sets.coverage_epsilons_m}};
+    if (spec.speed_conditioned) hashed["speed"] = to_json(config_.sets.speed);
     if (!spec.source.empty()) {
       // A file's set: what it holds, not where it is (a changed file reruns the stage).
       hashed["control_grid"] = "";
@@ -561,6 +594,7 @@ void Experiment::stage_sets() {
       }
       json summary = {{"name", spec.name}, {"kind", kind}, {"file", spec.file()}};
       const std::vector<double> nearest = !spec.source.empty()          ? import_set(spec, *val, summary)
+                                          : spec.speed_conditioned       ? build_speed_set(spec, *train, *val, summary)
                                           : spec.kind == SetKind::kFixed ? build_fixed_set(spec, *train, *val, summary)
                                                                          : build_dynamic_set(spec, *train, *val, summary);
       // The float32 rule of the cover itself (trajset::within), as `covernet trajset coverage`.

@@ -68,4 +68,25 @@ AugmentedFutures augment_futures(const TrajectorySet& futures, std::span<const f
   return out;
 }
 
+AugmentedSpeeds augment_with_speeds(const TrajectorySet& futures, std::span<const float> speeds_mps,
+                                    const AugmentOptions& options) {
+  if (speeds_mps.size() != futures.size()) {
+    throw InputError("augment_with_speeds: " + std::to_string(speeds_mps.size()) + " speeds for " +
+                     std::to_string(futures.size()) + " futures");
+  }
+  AugmentedSpeeds out;
+  if (options.empty()) {
+    out.futures = futures;
+    out.speeds_mps.assign(speeds_mps.begin(), speeds_mps.end());
+    return out;
+  }
+  std::vector<float> states(3 * futures.size(), 0.0f);
+  for (std::size_t i = 0; i < futures.size(); ++i) states[3 * i] = speeds_mps[i];
+  AugmentedFutures a = augment_futures(futures, states, options);
+  out.futures = std::move(a.futures);
+  out.speeds_mps.resize(out.futures.size());
+  for (std::size_t i = 0; i < out.speeds_mps.size(); ++i) out.speeds_mps[i] = a.states[3 * i];
+  return out;
+}
+
 }  // namespace covernet::trajset

@@ -44,4 +44,15 @@ struct AugmentedFutures {
 AugmentedFutures augment_futures(const TrajectorySet& futures, std::span<const float> states,
                                  const AugmentOptions& options);
 
+// The same for futures with a speed each and nothing else (what every set family is built
+// from): the states carried are (speed, 0, 0), so mirrors and rotations keep an agent's
+// speed and a scale by k multiplies it by k. Empty options: the inputs as they are.
+// Throws as augment_futures, and InputError for a speed count that is not one per future.
+struct AugmentedSpeeds {
+  TrajectorySet futures;          // [variants * N, T, 2]
+  std::vector<float> speeds_mps;  // [variants * N]
+};
+AugmentedSpeeds augment_with_speeds(const TrajectorySet& futures, std::span<const float> speeds_mps,
+                                    const AugmentOptions& options);
+
 }  // namespace covernet::trajset

@@ -143,18 +143,11 @@ GeneralizationReport held_out_coverage(const TrajectorySet& train, std::span<con
   }
   train.check_finite("train futures");
   test.check_finite("test futures");
-  // The futures the sets are built from: the train futures, augmented. Only the speed
-  // enters any family, so the states augment_futures carries are (speed, 0, 0).
-  TrajectorySet build_from = train;
-  std::vector<float> build_speeds(train_speeds_mps.begin(), train_speeds_mps.end());
-  if (!options.augment.empty()) {
-    std::vector<float> states(3 * train.size(), 0.0f);
-    for (std::size_t i = 0; i < train.size(); ++i) states[3 * i] = train_speeds_mps[i];
-    AugmentedFutures a = augment_futures(train, states, options.augment);
-    build_from = std::move(a.futures);
-    build_speeds.resize(build_from.size());
-    for (std::size_t i = 0; i < build_from.size(); ++i) build_speeds[i] = a.states[3 * i];
-  }
+  // The futures the sets are built from: the train futures, augmented (only the speed
+  // enters any family).
+  AugmentedSpeeds augmented = augment_with_speeds(train, train_speeds_mps, options.augment);
+  TrajectorySet build_from = std::move(augmented.futures);
+  std::vector<float> build_speeds = std::move(augmented.speeds_mps);
   GeneralizationReport report;
   report.n_train = train.size();
   report.n_built_from = build_from.size();
