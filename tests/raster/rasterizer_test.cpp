@@ -178,48 +178,6 @@ TEST_P(RasterTest, UnknownTokenIsAnInputError) {
 INSTANTIATE_TEST_SUITE_P(Paths, RasterTest, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "DevkitParity" : "Fast"; });
 
-// The fast path draws a lane's consecutive segments of one colour as one cv::polylines
-// call instead of a cv::line per segment (rasterizer.cpp draw_fast_lanes). That is only
-// right while OpenCV draws them alike: the same thick segments, the round cap at each
-// inner joint drawn once instead of twice. Checked here on 1 m-step centerlines at the
-// fast path's settings (5 px, 4 sub-pixel bits), many leaving the image, so that an
-// OpenCV whose polylines differ from its lines fails here first.
-TEST(RasterFastLanes, OnePolylinePerColourRunDrawsTheSegmentsOfALinePerSegment) {
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> start(-40.0, 540.0), turn(-0.3, 0.3), heading(0.0, 6.3);
-  std::uniform_int_distribution<int> label(1, 255), length(2, 60), change(0, 7);
-  for (int trial = 0; trial < 200; ++trial) {
-    cv::Mat lines(500, 500, CV_8U, cv::Scalar(0)), runs(500, 500, CV_8U, cv::Scalar(0));
-    for (int lane = 0; lane < 20; ++lane) {
-      // A centerline at 10 px (1 m) steps, its colour changing now and then.
-      double x = start(rng), y = start(rng), yaw = heading(rng);
-      std::vector<cv::Point> run;
-      int run_label = label(rng);
-      auto flush = [&] {
-        const cv::Point* pts = run.data();
-        const int n = static_cast<int>(run.size());
-        if (n >= 2) cv::polylines(runs, &pts, &n, 1, false, cv::Scalar(run_label), 5, cv::LINE_8, 4);
-        run.clear();
-      };
-      cv::Point a(static_cast<int>(std::lround(x * 16)), static_cast<int>(std::lround(y * 16)));
-      for (int i = 0, n = length(rng); i < n; ++i) {
-        yaw += turn(rng);
-        x += 10 * std::cos(yaw), y += 10 * std::sin(yaw);
-        const cv::Point b(static_cast<int>(std::lround(x * 16)), static_cast<int>(std::lround(y * 16)));
-        const int seg_label = change(rng) == 0 ? label(rng) : run_label;
-        cv::line(lines, a, b, cv::Scalar(seg_label), 5, cv::LINE_8, 4);
-        if (seg_label != run_label) flush();
-        if (run.empty()) run.push_back(a);
-        run.push_back(b);
-        run_label = seg_label;
-        a = b;
-      }
-      flush();
-    }
-    ASSERT_EQ(cv::countNonZero(lines != runs), 0) << "trial " << trial;
-  }
-}
-
 TEST(RasterErrors, MissingMapAndUnknownCategory) {
   const fs::path root = covernet::testing::temp_dir("raster_errors");
   RasterWorld world;

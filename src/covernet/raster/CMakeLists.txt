@@ -2,6 +2,6 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(ZLIB REQUIRED)  # png.cpp: covernet's own PNG encoder
 covernet_library(raster
   SOURCES raster_options.cpp rasterizer.cpp colors.cpp polygon_clip.cpp exact_warp.cpp png.cpp run_deflate.cpp
-          label_paint.cpp batch.cpp
+          label_paint.cpp lane_stroke.cpp batch.cpp
   DEPS covernet::core covernet::io covernet::geometry covernet::data opencv_core opencv_imgproc opencv_imgcodecs ZLIB::ZLIB)
 target_include_directories(covernet_raster SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

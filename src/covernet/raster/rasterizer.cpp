@@ -21,6 +21,7 @@
 #include "covernet/raster/detail/devkit_canvas.hpp"
 #include "covernet/raster/detail/exact_warp.hpp"
 #include "covernet/raster/detail/label_paint.hpp"
+#include "covernet/raster/detail/lane_stroke.hpp"
 #include "covernet/raster/detail/polygon_clip.hpp"
 
 namespace covernet::raster {
@@ -109,7 +110,7 @@ struct Scratch {
   cv::Mat labels;         // fast path: the map's label image, rows x cols, CV_8U
   std::vector<std::vector<cv::Point>> rings, holes;
   std::vector<Vec2> points, clipped;  // one ring on its way to pixels
-  std::vector<cv::Point> lane_run;    // fast path: one run of lane segments of one label
+  std::vector<Vec2> lane_run;         // fast path: one run of lane segments of one label (px)
 };
 
 Scratch& scratch() {
@@ -461,20 +462,14 @@ void fill_fast_polygon_layer(const FastView& v, const ns::MapExpansion& map, int
 }
 
 // Lanes and lane connectors: 5 px centerlines coloured by heading relative to the agent
-// (the hue of color_by_yaw, binned to kLaneHueBins levels: at most ~3 levels of 255 off).
-// Consecutive drawn segments of one label go to one cv::polylines call: its segments are
-// the same ThickLine calls cv::line makes, less the round cap at each inner joint, which
-// the segment before drew already in that label. So the pixels are those of a cv::line
-// per segment (tests/raster/rasterizer_test.cpp checks it), with a third fewer fills. On
-// mini_train the lanes were ~40% of the fast render (a line call per 1 m segment, with two
-// round caps each); this took ~20% off their instructions.
-void draw_fast_lanes(const FastView& v, const MapData& data, cv::Mat& labels, std::vector<cv::Point>& run) {
+// (the hue of color_by_yaw, binned to kLaneHueBins levels: at most ~3 levels of 255 off),
+// each drawn as capsules about its segments (detail/lane_stroke.hpp) at the radius that
+// best matches OpenCV's 5 px line. Consecutive drawn segments of one label are one run.
+void draw_fast_lanes(const FastView& v, const MapData& data, cv::Mat& labels, std::vector<Vec2>& run) {
   int run_label = -1;
   auto flush = [&] {
     if (run.size() >= 2) {
-      const cv::Point* pts = run.data();
-      const int n = static_cast<int>(run.size());
-      cv::polylines(labels, &pts, &n, 1, false, cv::Scalar(run_label), kLaneThicknessPx, cv::LINE_8, kShift);
+      detail::stroke_polyline(labels, run, detail::kCvLine5pxRadiusPx, static_cast<std::uint8_t>(run_label));
     }
     run.clear();
   };
@@ -490,8 +485,8 @@ void draw_fast_lanes(const FastView& v, const MapData& data, cv::Mat& labels, st
         } else {
           const int label = lane_label(v.yaw, poses[i].yaw_rad);
           if (label != run_label) flush();
-          if (run.empty()) run.push_back(fixed_point(a));
-          run.push_back(fixed_point(b));
+          if (run.empty()) run.push_back(a);
+          run.push_back(b);
           run_label = label;
         }
         a = b;
