@@ -152,6 +152,24 @@ TEST_P(RasterTest, RenderIntoEqualsRenderAndChecksTheBuffer) {
   EXPECT_THROW(r.render_into(RasterWorld::agent(1), small), std::invalid_argument);
 }
 
+// render_into with a history of its own: the image of a rasterizer built with that
+// history (here none, as history dropout asks, and 0.5 s), from the same map cache; the
+// 1 s default's render is untouched by it. Sample 2 has 1 s of history (see above).
+TEST_P(RasterTest, RenderIntoWithItsOwnHistory) {
+  const Rasterizer r(*tables_, params());
+  std::vector<std::uint8_t> buffer(500 * 500 * 3);
+  for (double history_s : {0.0, 0.5}) {
+    RasterOptions p = params();
+    p.history_s = history_s;
+    r.render_into(RasterWorld::agent(2), buffer, history_s);
+    EXPECT_EQ(buffer, Rasterizer(*tables_, p).render(RasterWorld::agent(2)).rgb) << "history " << history_s;
+  }
+  r.render_into(RasterWorld::agent(2), buffer, 0.0);
+  EXPECT_NE(buffer, r.render(RasterWorld::agent(2)).rgb);  // the history boxes are gone
+  EXPECT_THROW(r.render_into(RasterWorld::agent(2), buffer, -1.0), std::invalid_argument);
+  EXPECT_THROW(r.render_into(RasterWorld::agent(2), buffer, std::nan("")), std::invalid_argument);
+}
+
 TEST_P(RasterTest, ThreadsGiveTheSameImages) {
   const Rasterizer r(*tables_, params());  // maps not loaded yet: the threads race to load
   std::vector<Image> serial;

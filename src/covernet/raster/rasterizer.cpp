@@ -684,17 +684,31 @@ Image Rasterizer::render(const std::string& agent_token) const {
 }
 
 void Rasterizer::render_into(const std::string& agent_token, std::span<std::uint8_t> rgb) const {
-  const std::size_t need = static_cast<std::size_t>(params_.rows()) * static_cast<std::size_t>(params_.cols()) * 3;
+  render_with(params_, agent_token, rgb);
+}
+
+void Rasterizer::render_into(const std::string& agent_token, std::span<std::uint8_t> rgb, double history_s) const {
+  if (!(history_s >= 0.0) || !std::isfinite(history_s)) {
+    throw std::invalid_argument("Rasterizer::render_into: history_s = " + std::to_string(history_s) +
+                                ": must be finite and >= 0");
+  }
+  RasterOptions p = params_;
+  p.history_s = history_s;
+  render_with(p, agent_token, rgb);
+}
+
+void Rasterizer::render_with(const RasterOptions& p, const std::string& agent_token, std::span<std::uint8_t> rgb) const {
+  const std::size_t need = static_cast<std::size_t>(p.rows()) * static_cast<std::size_t>(p.cols()) * 3;
   if (rgb.size() != need) {
     throw std::invalid_argument("Rasterizer::render_into: buffer of " + std::to_string(rgb.size()) +
                                 " bytes, need rows * cols * 3 = " + std::to_string(need));
   }
   const ns::RecordIndex target = impl_->helper.annotation(agent_token);  // InputError when unknown
-  cv::Mat out(params_.rows(), params_.cols(), CV_8UC3, rgb.data());
-  if (params_.devkit_parity) {
-    impl_->render_parity(params_, target, out);
+  cv::Mat out(p.rows(), p.cols(), CV_8UC3, rgb.data());
+  if (p.devkit_parity) {
+    impl_->render_parity(p, target, out);
   } else {
-    impl_->render_fast(params_, target, out);
+    impl_->render_fast(p, target, out);
   }
 }
 

@@ -44,9 +44,14 @@ class Rasterizer {
   // The same into a caller's buffer of params().rows() * cols() * 3 bytes (no allocation
   // on the hot path of a training loader).
   void render_into(const std::string& agent_token, std::span<std::uint8_t> rgb) const;
+  // The same with history_s seconds of faded history in place of params().history_s (a
+  // training loader's history dropout draws some rasters with none), from the same map
+  // cache. std::invalid_argument for a history_s that is negative or not finite.
+  void render_into(const std::string& agent_token, std::span<std::uint8_t> rgb, double history_s) const;
 
  private:
   struct Impl;
+  void render_with(const RasterOptions& params, const std::string& agent_token, std::span<std::uint8_t> rgb) const;
   RasterOptions params_;
   std::unique_ptr<Impl> impl_;
 };
