@@ -21,6 +21,12 @@ if(TARGET covernet_train AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/train_bench.cpp)
   target_link_libraries(train_bench PRIVATE covernet::train covernet::model)
   target_compile_definitions(train_bench PRIVATE
     COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}" COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # The training augmentation's warp against the render (needs the raster module too).
+  if(TARGET covernet_raster)
+    add_executable(augment_bench augment_bench.cpp)
+    target_link_libraries(augment_bench PRIVATE covernet::train covernet::raster opencv_core nlohmann_json::nlohmann_json)
+    target_compile_definitions(augment_bench PRIVATE COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}")
+  endif()
   add_executable(inference_bench inference_bench.cpp)
   target_link_libraries(inference_bench PRIVATE covernet::train covernet::model)
   target_compile_definitions(inference_bench PRIVATE

@@ -30,6 +30,8 @@ TEST(Kinds, EachHasOneSpelling) {
                                     {PredictorKind::kMtp, "mtp"},
                                     {PredictorKind::kMultiPath, "multipath"},
                                     {PredictorKind::kCoverNet, "covernet"}});
+  expect_round_trip<PhysicsElement>({{PhysicsElement::kNone, "none"},
+                                     {PhysicsElement::kConstantVelocityHeading, "constant_velocity_heading"}});
 }
 
 TEST(Kinds, UnknownSpellingsAreRefusedAndListed) {

@@ -56,6 +56,35 @@ TEST(ModelConfig, JsonRoundTripAndStrictParsing) {
   EXPECT_NE(error_of(nlohmann::json::array()).find("cfg.json: model must be a JSON object"), std::string::npos);
 }
 
+TEST(ModelConfig, PhysicsElementIsForCoverNetOnly) {
+  const nlohmann::json covernet = {{"kind", "covernet"}, {"trajectory_set", "s.npy"}};
+  EXPECT_EQ(parse_model_config(covernet, "cfg.json").physics_element, PhysicsElement::kNone);  // the default
+  // Off, it is left out of the JSON: configs (and checkpoints, stage hashes) from before
+  // the field existed read and write as they did.
+  EXPECT_FALSE(to_json(parse_model_config(covernet, "cfg.json")).contains("physics_element"));
+  nlohmann::json on = covernet;
+  on["physics_element"] = "constant_velocity_heading";
+  const ModelConfig c = parse_model_config(on, "cfg.json");
+  EXPECT_EQ(c.physics_element, PhysicsElement::kConstantVelocityHeading);
+  EXPECT_EQ(to_json(c).at("physics_element"), "constant_velocity_heading");
+  EXPECT_EQ(to_json(parse_model_config(to_json(c), "cfg.json")), to_json(c));
+  EXPECT_EQ(error_of({{"kind", "covernet"}, {"trajectory_set", "d.json"}, {"physics_element", "constant_velocity_heading"}}),
+            "no error");  // with a dynamic set too
+
+  on["physics_element"] = "constant_velocity";
+  EXPECT_NE(error_of(on).find("cfg.json: model.physics_element: 'constant_velocity' is not one of none, "
+                              "constant_velocity_heading"),
+            std::string::npos);
+  on["physics_element"] = true;
+  EXPECT_NE(error_of(on).find("model.physics_element: expected a string"), std::string::npos);
+  EXPECT_EQ(error_of({{"kind", "mtp"}, {"num_modes", 3}, {"physics_element", "constant_velocity_heading"}}),
+            "cfg.json: model: physics_element = constant_velocity_heading: is for covernet only (mtp takes \"none\")");
+  EXPECT_NE(error_of({{"kind", "multipath"}, {"trajectory_set", "s.npy"}, {"physics_element", "constant_velocity_heading"}})
+                .find("physics_element = constant_velocity_heading: is for covernet only (multipath takes \"none\")"),
+            std::string::npos);
+  EXPECT_EQ(error_of({{"kind", "multipath"}, {"trajectory_set", "s.npy"}, {"physics_element", "none"}}), "no error");
+}
+
 TEST(ModelConfig, ValidateNamesFieldValueAndRule) {
   ModelConfig c;
   c.kind = ModelKind::kMtp;

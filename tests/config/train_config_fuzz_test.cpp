@@ -33,7 +33,9 @@ TEST(TrainConfigFuzz, MutatedConfigsParseOrNameTheFieldAtFault) {
     "optimizer": {"name": "sgd", "lr": 0.0001, "momentum": 0.9, "weight_decay": 0.0005},
     "schedule": {"lr_drop_epochs": [10, 15], "lr_drop_factor": 0.2},
     "batch_size": 16, "epochs": 25, "seed": 42, "threads": 2, "loader_threads": 3,
-    "checkpoint_every_steps": 500})");
+    "checkpoint_every_steps": 500,
+    "augmentation": {"max_rotation_deg": 10, "max_shift_lateral_m": 0.5, "max_shift_longitudinal_m": 1.0,
+                     "transform_probability": 0.8, "history_dropout": 0.2, "state_dropout": 0.1}})");
   const fs::path dir = covernet::testing::temp_dir("train_config_fuzz");
   const fs::path file = dir / "config.json";
   fuzz::run({minimal.dump(2), rich.dump(2)}, fuzz::scaled(4000), 51,

@@ -1,5 +1,5 @@
 covernet_test(experiment
-  SOURCES config_test.cpp config_fuzz_test.cpp stage_test.cpp experiment_test.cpp report_test.cpp
+  SOURCES config_test.cpp config_fuzz_test.cpp stage_test.cpp experiment_test.cpp report_test.cpp init_from_test.cpp
   DEPS covernet::experiment nlohmann_json::nlohmann_json)
 
 # `covernet experiment` end to end through the binary: a test binary of its own.

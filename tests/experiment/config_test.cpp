@@ -283,6 +283,18 @@ TEST(ExperimentConfig, ShippedConfigsParse) {
   EXPECT_EQ(fit.size(), 6u);
   EXPECT_TRUE(ns::shared_scenes(fit, held_out).empty());
   EXPECT_EQ(mini.data.val_split, "mini_val");
+  // mini pretrains a hybrid CoverNet on a built-in world of its own, on the study's set,
+  // and fine-tunes it on mini_fit.
+  const ModelEntry* pretrain = mini.find_model("covernet_hybrid_pretrain");
+  const ModelEntry* finetuned = mini.find_model("covernet_hybrid_finetuned");
+  ASSERT_NE(pretrain, nullptr);
+  ASSERT_NE(finetuned, nullptr);
+  ASSERT_TRUE(pretrain->data.has_value());
+  EXPECT_EQ(pretrain->data->source, DataSource::kSynth);
+  EXPECT_FALSE(finetuned->data.has_value());
+  EXPECT_EQ(finetuned->init_from, "covernet_hybrid_pretrain");
+  EXPECT_EQ(finetuned->set, pretrain->set);  // the head transfers whole
+  EXPECT_EQ(finetuned->training.init.load, config::InitLoad::kAll);
   const ExperimentConfig paper_splits =
       load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-paper.json");
   EXPECT_EQ(paper_splits.data.train_split, "train");

@@ -104,6 +104,34 @@ TEST(Models, ResNetBackbonesBuildAndRun) {
   }
 }
 
+// The state enters fc1 as it is, next to the features: no normalisation (docs/models.md
+// "The agent state input"). fc1 copies state column j into hidden unit j, fc2 copies
+// hidden unit k into logit k, so the logits are the raw state values.
+TEST(Models, StateEntersFc1Unscaled) {
+  auto model = make_model_with_set(tiny_config("covernet"), ModelTrajectorySet::fixed(parallel_lines()));
+  const std::int64_t features = dynamic_cast<TrunkModelImpl&>(*model).backbone().feature_dim();
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : model->named_parameters()) {
+      if (p.key() == "fc1.weight") {
+        p.value().zero_();
+        for (std::int64_t j = 0; j < kStateDim; ++j) p.value()[j][features + j] = 1.0f;
+      }
+      if (p.key() == "fc1.bias" || p.key() == "fc2.bias") p.value().zero_();
+      if (p.key() == "fc2.weight") {
+        p.value().zero_();
+        for (std::int64_t k = 0; k < 5; ++k) p.value()[k][k] = 1.0f;
+      }
+    }
+  }
+  data::AgentSample s;
+  s.speed_mps = 12.5, s.acceleration_mps2 = 2.25, s.heading_change_rate_radps = std::nullopt;
+  const auto state = state_tensor(std::vector<data::ModelKinematics>{data::model_input_kinematics(s)});
+  const auto out = model->forward(torch::rand({1, 3, 32, 32}), state);
+  // speed m/s, acceleration m/s^2, yaw rate (unknown: 0), speed valid, acceleration valid.
+  EXPECT_TRUE(torch::equal(out.raw[0], torch::tensor({12.5f, 2.25f, 0.0f, 1.0f, 1.0f}))) << out.raw;
+}
+
 TEST(Models, InputsAreChecked) {
   auto model = make_model_with_set(tiny_config("covernet"), ModelTrajectorySet::fixed(parallel_lines()));
   const auto images = torch::rand({2, 3, 32, 32});

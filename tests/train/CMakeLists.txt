@@ -5,7 +5,7 @@ add_executable(train_driver train_driver.cpp)
 target_link_libraries(train_driver PRIVATE covernet::train)
 
 set(train_test_sources loader_test.cpp checkpoint_test.cpp checkpoint_fuzz_test.cpp trainer_test.cpp predictor_test.cpp process_test.cpp
-  device_test.cpp memory_plan_test.cpp inference_test.cpp)
+  device_test.cpp memory_plan_test.cpp inference_test.cpp init_weights_test.cpp augmentation_test.cpp physics_element_test.cpp)
 covernet_test(train SOURCES ${train_test_sources} DEPS covernet::train covernet::synth)
 target_compile_definitions(train_test PRIVATE COVERNET_TRAIN_DRIVER="$<TARGET_FILE:train_driver>")
 add_dependencies(train_test train_driver)

@@ -25,6 +25,8 @@ constexpr std::array<Spelling<PredictorKind>, 5> kPredictorKinds{
      {PredictorKind::kMtp, "mtp"},
      {PredictorKind::kMultiPath, "multipath"},
      {PredictorKind::kCoverNet, "covernet"}}};
+constexpr std::array<Spelling<PhysicsElement>, 2> kPhysicsElements{
+    {{PhysicsElement::kNone, "none"}, {PhysicsElement::kConstantVelocityHeading, "constant_velocity_heading"}}};
 
 }  // namespace
 
@@ -44,6 +46,8 @@ template <>
 std::span<const Spelling<SetKind>> spellings() { return kSetKinds; }
 template <>
 std::span<const Spelling<PredictorKind>> spellings() { return kPredictorKinds; }
+template <>
+std::span<const Spelling<PhysicsElement>> spellings() { return kPhysicsElements; }
 
 std::optional<ModelKind> learned_kind(PredictorKind kind) {
   switch (kind) {

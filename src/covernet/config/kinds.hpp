@@ -30,6 +30,9 @@ enum class DataSource { kSynth, kNuScenes };
 enum class SetKind { kFixed, kDynamic, kHybrid };
 // What an experiment's model entry is: a physics baseline or a learned model.
 enum class PredictorKind { kConstantVelocityHeading, kPhysicsOracle, kMtp, kMultiPath, kCoverNet };
+// A state-dependent element a CoverNet adds to its set (model/models.hpp): none, or the
+// constant-velocity-and-heading trajectory at the agent's speed (predict/physics.hpp).
+enum class PhysicsElement { kNone, kConstantVelocityHeading };
 
 template <typename E>
 struct Spelling {
@@ -57,6 +60,8 @@ template <>
 std::span<const Spelling<SetKind>> spellings();
 template <>
 std::span<const Spelling<PredictorKind>> spellings();
+template <>
+std::span<const Spelling<PhysicsElement>> spellings();
 
 template <typename E>
 std::optional<E> parse(std::string_view text) {

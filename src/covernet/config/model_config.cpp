@@ -20,9 +20,16 @@ std::string validate_set_fields(const ModelConfig& c) {
     if (c.num_modes < 1) return "num_modes: mtp needs at least 1 mode (1, 3, 16 or 64 in the paper)";
     if (!c.trajectory_set.empty()) return "trajectory_set: mtp takes no trajectory set";
     if (c.dynamic_anchors) return "dynamic_anchors: is for multipath only";
+    if (c.physics_element != PhysicsElement::kNone) {
+      return "physics_element = " + std::string(name(c.physics_element)) + ": is for covernet only (mtp takes \"none\")";
+    }
     return "";
   }
   if (c.trajectory_set.empty()) return "trajectory_set: " + kind + " needs a set (.npy, .pkl or dynamic/hybrid .json)";
+  if (c.kind != ModelKind::kCoverNet && c.physics_element != PhysicsElement::kNone) {
+    return "physics_element = " + std::string(name(c.physics_element)) + ": is for covernet only (" + kind +
+           " takes \"none\")";
+  }
   if (c.kind == ModelKind::kCoverNet && c.dynamic_anchors) {
     return "dynamic_anchors: is for multipath; a CoverNet set is dynamic when trajectory_set is a .json file";
   }
@@ -72,6 +79,7 @@ void read_model_fields(ObjectReader& r, ModelConfig& c) {
   r.number("regression_weight", c.regression_weight);
   r.number("mtp_angle_threshold_deg", c.mtp_angle_threshold_deg);
   r.integer("horizon_points", c.horizon_points);
+  r.enumeration("physics_element", c.physics_element);
 }
 
 ModelConfig parse_model_config(const nlohmann::json& j, const std::string& where, const std::string& path) {
@@ -84,18 +92,22 @@ ModelConfig parse_model_config(const nlohmann::json& j, const std::string& where
 }
 
 nlohmann::json to_json(const ModelConfig& c) {
-  return {{"kind", name(c.kind)},
-          {"backbone", name(c.backbone)},
-          {"backbone_weights", c.backbone_weights.string()},
-          {"input_rows", c.input_rows},
-          {"input_cols", c.input_cols},
-          {"trajectory_set", c.trajectory_set.string()},
-          {"matching", trajset::metric_name(c.matching)},
-          {"num_modes", c.num_modes},
-          {"dynamic_anchors", c.dynamic_anchors},
-          {"regression_weight", c.regression_weight},
-          {"mtp_angle_threshold_deg", c.mtp_angle_threshold_deg},
-          {"horizon_points", c.horizon_points}};
+  nlohmann::json j = {{"kind", name(c.kind)},
+                      {"backbone", name(c.backbone)},
+                      {"backbone_weights", c.backbone_weights.string()},
+                      {"input_rows", c.input_rows},
+                      {"input_cols", c.input_cols},
+                      {"trajectory_set", c.trajectory_set.string()},
+                      {"matching", trajset::metric_name(c.matching)},
+                      {"num_modes", c.num_modes},
+                      {"dynamic_anchors", c.dynamic_anchors},
+                      {"regression_weight", c.regression_weight},
+                      {"mtp_angle_threshold_deg", c.mtp_angle_threshold_deg},
+                      {"horizon_points", c.horizon_points}};
+  // Written only when on, so that a config without it keeps the JSON (and the experiment's
+  // stage hashes) it had before the field existed; absent reads as none.
+  if (c.physics_element != PhysicsElement::kNone) j["physics_element"] = name(c.physics_element);
+  return j;
 }
 
 }  // namespace covernet::config

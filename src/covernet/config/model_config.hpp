@@ -28,6 +28,10 @@ struct ModelConfig {
   double regression_weight = 1.0; // alpha of MTP / MultiPath
   double mtp_angle_threshold_deg = 5.0;
   int horizon_points = 12;
+  // covernet only: one more, state-dependent set element (model/models.hpp, docs/models.md
+  // "The physics element"): the constant-velocity-and-heading trajectory at the agent's
+  // speed, as the constant_velocity_heading baseline predicts it, always among the modes.
+  PhysicsElement physics_element = PhysicsElement::kNone;
 
   // Empty when valid, else "<field> = <value>: <rule>" (or what is wrong, naming the field).
   std::string validate() const;

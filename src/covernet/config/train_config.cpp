@@ -73,6 +73,8 @@ std::string TrainConfig::validate_optimisation() const {
     return bad("accumulation_steps", std::to_string(accumulation_steps),
                "must divide batch_size = " + std::to_string(batch_size) + " (equal micro-batches)");
   }
+  if (std::string problem = init.validate(); !problem.empty()) return problem;
+  if (std::string problem = augmentation.validate(); !problem.empty()) return problem;
   if (!(memory_limit_gb >= 0.0)) {
     return bad("memory_limit_gb", std::to_string(memory_limit_gb), "must be >= 0 (0: what the device has available)");
   }
@@ -165,6 +167,14 @@ void read_train_fields(ObjectReader& top, TrainConfig& c) {
   top.boolean("cudnn_benchmark", c.cudnn_benchmark);
   top.number("memory_limit_gb", c.memory_limit_gb, 0.0);
   top.enumeration("fit_memory", c.fit_memory);
+  if (auto init = top.object("init")) {
+    read_init_fields(*init, c.init);
+    init->finish();
+  }
+  if (auto augmentation = top.object("augmentation")) {
+    read_augmentation_fields(*augmentation, c.augmentation);
+    augmentation->finish();
+  }
 }
 
 TrainConfig parse_train_config(const json& j, const std::string& where) {
@@ -183,7 +193,7 @@ TrainConfig load_train_config(const std::filesystem::path& path) {
 
 json to_json(const TrainConfig& c) {
   const raster::RasterOptions& r = c.raster;
-  return {{"model", to_json(c.model)},
+  json j = {{"model", to_json(c.model)},
           {"data",
            {{"dataroot", c.dataroot.string()},
             {"version", c.version},
@@ -219,6 +229,12 @@ json to_json(const TrainConfig& c) {
           {"cudnn_benchmark", c.cudnn_benchmark},
           {"memory_limit_gb", c.memory_limit_gb},
           {"fit_memory", name(c.fit_memory)}};
+  // Only when given: "init" always names a checkpoint, and configs (checkpoints' too,
+  // and the experiment's stage hashes) without one stay as they were.
+  if (c.init.enabled()) j["init"] = to_json(c.init);
+  // Likewise only when any option differs from its default (off).
+  if (c.augmentation != config::AugmentationConfig{}) j["augmentation"] = to_json(c.augmentation);
+  return j;
 }
 
 double learning_rate(const TrainConfig& config, int epoch) {

@@ -11,6 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "covernet/config/augmentation_config.hpp"
+#include "covernet/config/init_config.hpp"
 #include "covernet/config/json_reader.hpp"
 #include "covernet/config/kinds.hpp"
 #include "covernet/config/model_config.hpp"
@@ -59,6 +61,13 @@ struct TrainConfig {
   // micro_batches), refuses (refuse), or does not check (off).
   double memory_limit_gb = 0.0;
   MemoryFit fit_memory = MemoryFit::kMicroBatches;
+  // Fine-tuning (docs/training.md "Fine-tuning (init)"): a fresh run starts from another
+  // run's checkpoint (all of it or its backbone), optionally with frozen layers. A resumed
+  // run continues from its own checkpoint and never re-applies it. Absent: random weights.
+  InitConfig init;
+  // Training-time augmentation of the fitted split only (docs/training.md "Augmentation",
+  // train/augmentation.hpp): all off by default.
+  AugmentationConfig augmentation;
 
   // The rules of the optimisation and schedule fields: "<field> = <value>: <rule>", empty
   // when valid (the field spelt as in the file: "optimizer.lr").

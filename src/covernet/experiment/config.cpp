@@ -181,6 +181,9 @@ EvaluationConfig parse_evaluation(ObjectReader& r) {
 // The fields of a training block that the experiment sets itself, refused when a block
 // sets them (`json` is the block as written, `path` where it sits).
 void refuse_owned_fields(const ObjectReader& r, const json& block, const std::string& key, const char* why) {
+  if (block.contains("init")) {
+    r.fail(key + ".init", "is set by a model entry's init_from (another entry's trained best.pt), docs/experiment.md");
+  }
   if (block.contains("data") && block["data"].is_object()) {
     for (const char* owned : kDataOwned) {
       if (block["data"].contains(owned)) {
@@ -268,17 +271,23 @@ void read_learned_training(ObjectReader& r, ModelEntry& m, const ExperimentConfi
     mc.input_rows = m.training.raster.rows();
     mc.input_cols = m.training.raster.cols();
   }
-  m.training.dataroot = c.data.dataroot;
-  m.training.version = c.data.version;
-  m.training.train_split = c.data.train_split;
-  m.training.select_split = c.data.select_split;
-  m.training.val_split = c.data.val_split;
-  m.training.allow_selection_on_eval_split = c.data.allow_selection_on_eval_split;
-  m.training.splits = c.data.splits;
+  // The entry's own world (relative to RUN_DIR until the train stage makes it absolute),
+  // else the study's data.
+  const DataConfig& d = m.data ? *m.data : c.data;
+  m.training.dataroot = m.data ? std::filesystem::path("data/models/" + m.name + "/world") : c.data.dataroot;
+  m.training.version = d.version;
+  m.training.train_split = d.train_split;
+  m.training.select_split = d.select_split;
+  m.training.val_split = d.val_split;
+  m.training.allow_selection_on_eval_split = d.allow_selection_on_eval_split;
+  m.training.splits = d.splits;
   if (const std::string problem = m.training.validate(); !problem.empty()) {
     r.fail("", "'" + m.name + "': training (the training section with this entry's training and model): " + problem);
   }
 }
+
+DataConfig parse_entry_data(ObjectReader& r);
+void read_init_from(ObjectReader& r, ModelEntry& m);
 
 ModelEntry parse_model(ObjectReader& r, const ExperimentConfig& c, const std::vector<SetSpec>& specs,
                        const json* defaults_block) {
@@ -316,9 +325,116 @@ ModelEntry parse_model(ObjectReader& r, const ExperimentConfig& c, const std::ve
       if (r.has(key)) r.fail(key, "is not used by the physics baseline " + kind);
     }
   }
+  if (!m.learned()) {
+    for (const char* key : {"init_from", "data"}) {
+      if (r.has(key)) r.fail(key, "is not used by the physics baseline " + kind);
+    }
+  }
+  if (m.learned() && r.has("data")) m.data = parse_entry_data(r);
   if (m.learned()) read_learned_training(r, m, c, spec, defaults_block);
+  if (m.learned() && r.has("init_from")) read_init_from(r, m);
   r.finish();
   return m;
+}
+
+// An entry's own data: a built-in world (the data section's synth fields and rules).
+DataConfig parse_entry_data(ObjectReader& r) {
+  const json* block = r.get("data");
+  if (!block->is_object()) r.fail("data", "expected a JSON object, got " + io::json_excerpt(*block));
+  if (block->contains("source") && (*block)["source"] != "synth") {
+    r.fail("data.source", io::json_excerpt((*block)["source"]) +
+                              ": an entry's own data is a built-in world (\"synth\"); the study's data section "
+                              "names the real dataroot");
+  }
+  ObjectReader d(*block, r.where(), r.path_of("data"));
+  return parse_data(d);
+}
+
+// "init_from": "<entry>" or {"model": "<entry>", "load": ..., "freeze": ..., "head": ...}
+// (config/init_config.hpp's fields; the checkpoint is the other entry's best.pt). Checked
+// against the other entries once all are read (check_init_from).
+void read_init_from(ObjectReader& r, ModelEntry& m) {
+  const json* v = r.get("init_from");
+  json block;
+  if (v->is_string()) {
+    block = json::object();
+    m.init_from = v->get<std::string>();
+  } else if (v->is_object()) {
+    block = *v;
+    if (!block.contains("model") || !block["model"].is_string()) {
+      r.fail("init_from.model", "is required: the name of the entry to start from");
+    }
+    if (block.contains("checkpoint")) {
+      r.fail("init_from.checkpoint", "is the other entry's best.pt, found by the experiment; name the entry in model");
+    }
+    m.init_from = block["model"].get<std::string>();
+    block.erase("model");
+  } else {
+    r.fail("init_from", "expected an entry's name or {\"model\": name, \"load\", \"freeze\", \"head\"}, got " +
+                            io::json_excerpt(*v));
+  }
+  if (m.init_from.empty()) r.fail("init_from", "must name a model entry");
+  block["checkpoint"] = init_checkpoint_of(m.init_from, std::nullopt);  // per run: Experiment::train_config
+  ObjectReader i(block, r.where(), r.path_of("init_from"));
+  config::read_init_fields(i, m.training.init);
+  i.finish();
+  if (const std::string problem = m.training.init.validate(); !problem.empty()) r.fail("init_from", problem);
+}
+
+// Every init_from against the entries it names: one that exists and is learned, of the
+// same backbone (and kind, unless only the backbone is loaded), with a run for every
+// run of the entry, and no cycle.
+void check_init_from(const ObjectReader& top, const ExperimentConfig& c) {
+  for (std::size_t i = 0; i < c.models.size(); ++i) {
+    const ModelEntry& m = c.models[i];
+    if (m.init_from.empty()) continue;
+    const std::string field = "models[" + std::to_string(i) + "].init_from";
+    const ModelEntry* from = c.find_model(m.init_from);
+    if (from == &m) top.fail(field, "'" + m.init_from + "' is this entry: a model cannot start from itself");
+    if (!from) {
+      std::string list;
+      for (const ModelEntry& o : c.models) {
+        if (o.learned() && &o != &m) list += (list.empty() ? "" : ", ") + o.name;
+      }
+      top.fail(field, "'" + m.init_from + "' is not a model entry of this config (learned entries: " +
+                          (list.empty() ? "none" : list) + ")");
+    }
+    if (!from->learned()) {
+      top.fail(field, "'" + from->name + "' is the physics baseline " + std::string(config::name(from->kind)) +
+                          ": it has no weights to start from");
+    }
+    const config::ModelConfig &mm = m.training.model, &fm = from->training.model;
+    if (mm.backbone != fm.backbone) {
+      top.fail(field, "'" + from->name + "' has backbone " + std::string(config::name(fm.backbone)) +
+                          ", this entry " + std::string(config::name(mm.backbone)) + " (init needs the same backbone)");
+    }
+    if (m.training.init.load == config::InitLoad::kAll && m.kind != from->kind) {
+      top.fail(field, "'" + from->name + "' is of kind " + std::string(config::name(from->kind)) + ", this entry of kind " +
+                          std::string(config::name(m.kind)) +
+                          " (the whole model needs the same kind; {\"model\": ..., \"load\": \"backbone\"} "
+                          "takes the backbone only)");
+    }
+    if (!from->seeds.empty()) {
+      std::vector<std::uint64_t> runs = m.seeds;
+      if (runs.empty()) runs.push_back(m.training.seed);
+      for (std::uint64_t s : runs) {
+        if (std::find(from->seeds.begin(), from->seeds.end(), s) != from->seeds.end()) continue;
+        std::string list;
+        for (std::uint64_t f : from->seeds) list += (list.empty() ? "" : ", ") + std::to_string(f);
+        top.fail(field, "seed " + std::to_string(s) + " of this entry has no run of '" + from->name +
+                            "' to start from (its seeds: " + list + "; each seed fine-tunes the same seed's run)");
+      }
+    }
+    // A chain that comes back: a -> b -> ... -> a.
+    // A cycle not through m is reported at one of its own entries.
+    std::string chain = m.name;
+    const ModelEntry* e = from;
+    for (std::size_t steps = 0; e && steps <= c.models.size(); ++steps) {
+      chain += " -> " + e->name;
+      if (e == &m) top.fail(field, "'" + m.init_from + "' starts a cycle: " + chain);
+      e = e->init_from.empty() ? nullptr : c.find_model(e->init_from);
+    }
+  }
 }
 
 }  // namespace
@@ -337,6 +453,16 @@ const ModelEntry* ExperimentConfig::find_model(const std::string& model_name) co
     if (m.name == model_name) return &m;
   }
   return nullptr;
+}
+
+std::string init_checkpoint_of(const std::string& source, std::optional<std::uint64_t> seed) {
+  return "models/" + source + (seed ? "/seed" + std::to_string(*seed) : std::string()) + "/train/best.pt";
+}
+
+std::optional<std::uint64_t> init_source_run(const ModelEntry& source, std::optional<std::uint64_t> seed,
+                                             std::uint64_t single_seed) {
+  if (source.seeds.empty()) return std::nullopt;
+  return seed ? *seed : single_seed;
 }
 
 std::string format_number(double value) {
@@ -389,6 +515,7 @@ ExperimentConfig parse_experiment_config(const json& j, const std::string& where
     ModelEntry m = parse_model(r, c, specs, defaults_block);
     c.models.push_back(std::move(m));
   }
+  check_init_from(top, c);
   for (const std::string& n : c.evaluation.example_models) {
     if (!c.find_model(n)) top.fail("evaluation.example_models", "'" + n + "' is not a configured model");
   }
@@ -425,6 +552,8 @@ json to_json(const ModelEntry& m) {
   if (m.learned()) {
     j["training"] = config::to_json(m.training);
     if (!m.seeds.empty()) j["seeds"] = m.seeds;  // absent for one run: the hashes of such runs stay
+    if (!m.init_from.empty()) j["init_from"] = m.init_from;  // absent, as "seeds", when not used
+    if (m.data) j["data"] = to_json(*m.data);
   }
   return j;
 }

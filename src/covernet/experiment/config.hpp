@@ -29,6 +29,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -114,6 +115,15 @@ struct ModelEntry {
   // Learned models: one training run per seed (training.seeds), each evaluated, the table
   // showing their mean and spread; empty: one run with training.seed.
   std::vector<std::uint64_t> seeds;
+  // Fine-tuning (docs/experiment.md "Pretraining and fine-tuning"): the entry whose
+  // trained best.pt this one starts from ("" : random weights). training.init holds how
+  // (load, freeze, head) and, until the train stage makes it absolute, the checkpoint
+  // relative to RUN_DIR (init_checkpoint_of).
+  std::string init_from;
+  // The entry's own training data (its train and selection splits): a built-in world of
+  // its own, generated once into RUN_DIR/data/models/<name>/world. Evaluation stays the
+  // study's val split. nullopt: the study's data.
+  std::optional<DataConfig> data;
 
   bool learned() const { return config::learned_kind(kind).has_value(); }
   std::string display_name() const { return label.empty() ? name : label; }
@@ -155,6 +165,14 @@ struct SetSpec {
   std::string file() const; // relative to RUN_DIR: sets/<name>.npy | .json
 };
 std::vector<SetSpec> set_specs(const SetsConfig& sets);
+
+// The best.pt of `source`'s run with `seed` (nullopt: its single run), relative to RUN_DIR:
+// models/<source>[/seed<S>]/train/best.pt.
+std::string init_checkpoint_of(const std::string& source, std::optional<std::uint64_t> seed);
+// The run of `source` that the run `seed` of an entry fine-tunes from: the same seed when
+// `source` trains per seed, else its single run (nullopt).
+std::optional<std::uint64_t> init_source_run(const ModelEntry& source, std::optional<std::uint64_t> seed,
+                                             std::uint64_t single_seed);
 
 // "%g" of a distance, the spelling inside set names.
 std::string format_number(double value);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <fstream>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -228,6 +229,10 @@ class Experiment {
   const fs::path& run_dir() const { return runner_.run_dir(); }
   void select_models();
   void stage_data();
+  std::string synth_data_stage(const std::string& stage, const DataConfig& d, const std::string& world,
+                               const std::string& png, const std::string& field);
+  void stage_entry_data(const ModelEntry& m);
+  void train_model(const ModelEntry& m, std::set<std::string>& trained);
   void check_split_roles() const;
   void stage_futures();
   void stage_sets();
@@ -260,6 +265,7 @@ class Experiment {
   json eval_inputs(const ModelEntry& m, const Run& run) const;
   json model_eval_inputs(const ModelEntry& m) const;  // the stage eval/<m> whose row is the model's
   std::size_t modes_of(const ModelEntry& m) const;
+  json init_inputs(const ModelEntry& m, const Run& run) const;
   std::unique_ptr<predict::Predictor> predictor_of(const ModelEntry& m, const Run& run);
 
   const ExperimentConfig& config_;
@@ -299,6 +305,53 @@ void Experiment::select_models() {
   }
 }
 
+// An entry's own world (ModelEntry::data): where it is (relative to RUN_DIR) and its data
+// stage's hash, known without running it (the stage's inputs are the data block).
+std::string entry_world(const ModelEntry& m) { return "data/models/" + m.name + "/world"; }
+std::string entry_data_hash(const ModelEntry& m) { return json_hash(versioned(to_json(*m.data), "data")); }
+
+// The built-in world of `d` generated into RUN_DIR/<world> (the stage `stage`, skipped
+// when complete: generated once), an overview of its scene 0 at RUN_DIR/<png>; `field`
+// names the config's data block in messages. Returns the stage's hash.
+std::string Experiment::synth_data_stage(const std::string& stage, const DataConfig& d, const std::string& world,
+                                         const std::string& png, const std::string& field) {
+  const auto& r = runner_.run(stage, versioned(to_json(d), "data"), world, [&](bool) {
+    synth::SynthOptions s;
+    s.out = run_dir() / world;
+    s.version = d.version;
+    s.scenes = d.scenes;
+    s.seed = d.seed;
+    s.val_fraction = d.val_fraction;
+    s.select_fraction = d.select_fraction;
+    s.show_progress = options_.show_progress;
+    s.overview_png = run_dir() / png;
+    if (const std::string p = s.validate(); !p.empty()) throw InputError(located(config_.source, field + ": " + p));
+    const synth::SynthSummary sum = synth::generate_dataroot(s);
+    maybe_fail(hooks_, stage);
+    return StageOutcome{{world + "/" + d.version + "/sample_annotation.json", world + "/maps/prediction/splits.json", png},
+                        {{"dataroot", world},
+                         {"scenes", sum.scenes},
+                         {"train_scenes", sum.train_scenes},
+                         {"select_scenes", sum.select_scenes},
+                         {"val_scenes", sum.val_scenes},
+                         {"train_samples", sum.train_samples},
+                         {"select_samples", sum.select_samples},
+                         {"val_samples", sum.val_samples},
+                         {"annotations", sum.annotations}}};
+  });
+  return r.hash;
+}
+
+// An entry's own world (ModelEntry::data), for its training only: data/<entry>, into
+// RUN_DIR/data/models/<entry>/world.
+void Experiment::stage_entry_data(const ModelEntry& m) {
+  if (!m.data) return;
+  const std::string hash = synth_data_stage("data/" + m.name, *m.data, entry_world(m),
+                                            "data/models/" + m.name + "/world_scene0.png",
+                                            "model '" + m.name + "': data");
+  if (hash != entry_data_hash(m)) throw std::logic_error("experiment: data/" + m.name + ": hash differs");
+}
+
 void Experiment::stage_data() {
   const DataConfig& d = config_.data;
   data_.version = d.version;
@@ -308,32 +361,7 @@ void Experiment::stage_data() {
   json inputs = versioned(to_json(d), "data");
   if (d.source == DataSource::kSynth) {
     data_.dataroot = run_dir() / "data" / "world";
-    const auto& r = runner_.run("data", inputs, "data/world", [&](bool) {
-      synth::SynthOptions s;
-      s.out = data_.dataroot;
-      s.version = d.version;
-      s.scenes = d.scenes;
-      s.seed = d.seed;
-      s.val_fraction = d.val_fraction;
-      s.select_fraction = d.select_fraction;
-      s.show_progress = options_.show_progress;
-      s.overview_png = run_dir() / "data" / "world_scene0.png";
-      if (const std::string p = s.validate(); !p.empty()) throw InputError(located(config_.source, "data: " + p));
-      const synth::SynthSummary sum = synth::generate_dataroot(s);
-      maybe_fail(hooks_, "data");
-      return StageOutcome{{"data/world/" + d.version + "/sample_annotation.json",
-                           "data/world/maps/prediction/splits.json", "data/world_scene0.png"},
-                          {{"dataroot", "data/world"},
-                           {"scenes", sum.scenes},
-                           {"train_scenes", sum.train_scenes},
-                           {"select_scenes", sum.select_scenes},
-                           {"val_scenes", sum.val_scenes},
-                           {"train_samples", sum.train_samples},
-                           {"select_samples", sum.select_samples},
-                           {"val_samples", sum.val_samples},
-                           {"annotations", sum.annotations}}};
-    });
-    data_hash_ = r.hash;
+    data_hash_ = synth_data_stage("data", d, "data/world", "data/world_scene0.png", "data");
   } else {
     fs::path root = options_.dataroot_override.empty() ? d.dataroot : options_.dataroot_override;
     if (root.empty()) {
@@ -672,11 +700,20 @@ std::size_t Experiment::modes_of(const ModelEntry& m) const {
 config::TrainConfig Experiment::train_config(const ModelEntry& m, const Run& run) const {
   config::TrainConfig c = m.training;
   if (run) c.seed = *run;
-  c.dataroot = data_.dataroot;
-  c.version = data_.version;
-  c.train_split = data_.train_split;
-  c.select_split = data_.select_split;
-  c.val_split = data_.val_split;
+  if (m.data) {
+    // The entry's own world: its splits as read when the config loaded.
+    c.dataroot = run_dir() / entry_world(m);
+  } else {
+    c.dataroot = data_.dataroot;
+    c.version = data_.version;
+    c.train_split = data_.train_split;
+    c.select_split = data_.select_split;
+    c.val_split = data_.val_split;
+  }
+  if (!m.init_from.empty()) {
+    const ModelEntry& from = *config_.find_model(m.init_from);
+    c.init.checkpoint = run_dir() / init_checkpoint_of(from.name, init_source_run(from, run, m.training.seed));
+  }
   if (!m.set.empty()) {
     const StageResult* set = sets_.at(m.set);
     c.model.trajectory_set = run_dir() / set->outcome.summary.at("file").get<std::string>();
@@ -706,9 +743,29 @@ json Experiment::train_inputs(const ModelEntry& m, const Run& run) const {
   json hashed = hashed_training(config::to_json(train_config(m, run)));
   hashed["data"].erase("dataroot");
   hashed["model"].erase("trajectory_set");
-  return versioned(
-      {{"data", data_hash_}, {"set", m.set.empty() ? std::string() : sets_.at(m.set)->hash}, {"train", hashed}},
-      "train");
+  json inputs = {{"data", m.data ? entry_data_hash(m) : data_hash_},
+                 {"set", m.set.empty() ? std::string() : sets_.at(m.set)->hash},
+                 {"train", hashed}};
+  if (!m.init_from.empty()) {
+    hashed["init"].erase("checkpoint");  // an absolute path: init_inputs stands for it
+    inputs["train"] = hashed;
+    inputs["init_from"] = init_inputs(m, run);
+  }
+  return versioned(inputs, "train");
+}
+
+// What a fine-tune starts from: the other entry's training (its stage's inputs) and the
+// checkpoint it wrote (the CRC-32 and size its header records, checkpoint.hpp: bytes
+// 12..23), so that the fine-tune reruns when that checkpoint changes, also when it was
+// retrained under the same inputs. "" while the checkpoint is not there yet.
+json Experiment::init_inputs(const ModelEntry& m, const Run& run) const {
+  const ModelEntry& from = *config_.find_model(m.init_from);
+  const Run from_run = init_source_run(from, run, m.training.seed);
+  std::string fingerprint;
+  std::ifstream in(run_dir() / init_checkpoint_of(from.name, from_run), std::ios::binary);
+  char header[24];
+  if (in.read(header, sizeof header)) fingerprint = bytes_hash(std::string_view(header + 12, 12));
+  return {{"model", from.name}, {"train", json_hash(train_inputs(from, from_run))}, {"checkpoint", fingerprint}};
 }
 
 json Experiment::eval_inputs(const ModelEntry& m, const Run& run) const {
@@ -726,6 +783,22 @@ json Experiment::model_eval_inputs(const ModelEntry& m) const {
   json runs = json::array();
   for (const Run& run : runs_of(m)) runs.push_back(json_hash(eval_inputs(m, run)));
   return versioned({{"runs", runs}, {"seeds", m.seeds}, {"label", m.display_name()}}, "eval");
+}
+
+// Every run of `m`, after the entry it fine-tunes from (init_from; trained here too when
+// not selected: its checkpoint is this one's input) and its own world (entry data).
+void Experiment::train_model(const ModelEntry& m, std::set<std::string>& trained) {
+  if (!trained.insert(m.name).second) return;
+  if (!m.init_from.empty()) {
+    const ModelEntry& from = *config_.find_model(m.init_from);
+    if (!trained.count(from.name) && !options_.only.empty() &&
+        std::find(selected_.begin(), selected_.end(), &from) == selected_.end()) {
+      runner_.log("train/" + m.name + ": starts from '" + from.name + "' (init_from): training it first");
+    }
+    train_model(from, trained);
+  }
+  stage_entry_data(m);
+  for (const Run& run : runs_of(m)) stage_train(m, run);
 }
 
 void Experiment::stage_train(const ModelEntry& m, const Run& run) {
@@ -901,9 +974,9 @@ ExperimentResult Experiment::run() {
   stage_futures();
   stage_sets();
   stage_curve();
+  std::set<std::string> trained;
   for (const ModelEntry* m : selected_) {
-    if (!m->learned()) continue;
-    for (const Run& run : runs_of(*m)) stage_train(*m, run);
+    if (m->learned()) train_model(*m, trained);
   }
   ExperimentResult result;
   json stages = json::object();

@@ -5,6 +5,8 @@
 // State vector, [B, 6] float32, one row per agent (kStateDim columns):
 //   0 speed m/s (>= 0), 1 longitudinal acceleration m/s^2, 2 yaw rate rad/s,
 //   3 speed valid, 4 acceleration valid, 5 yaw rate valid (1 known, 0 unknown).
+// No normalisation: the trunk concatenates the row, in these units, to the pooled image
+// features and fc1 learns its scale (docs/models.md "The agent state input").
 // NaN policy: the devkit gives NaN kinematics on an agent's first annotations (no
 // previous one, or a gap > 1.5 s). data::model_input_kinematics turns each into value 0
 // with flag 0, so a row is always finite; the flags let the network tell "unknown" from

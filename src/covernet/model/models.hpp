@@ -11,6 +11,11 @@
 //   speed). Loss: cross-entropy to the element closest to the ground truth by
 //   config.matching (mean | max | rms), for a dynamic set the closest element of that
 //   agent's own materialised set.
+//   With config.physics_element = constant_velocity_heading, the set gains one element
+//   per agent, last (index K): the constant-velocity-and-heading trajectory at its speed
+//   (physics_element.hpp); fc2 gives K + 1 logits, modes are [B, K + 1, T, 2], and the
+//   cross-entropy target is the closest of all K + 1 (on an exact tie a set element,
+//   being first, wins). The element is computed, not stored: no buffer for it.
 // - MTP (Cui et al. 2019, as the devkit's MTP/MTPLoss): fc2 -> M*T*2 coordinates then M
 //   logits; best mode by the devkit's angle rule (matching.hpp, threshold
 //   config.mtp_angle_threshold_deg, random pick when none is within it); loss CE(best) +
@@ -66,10 +71,16 @@ class SetModelImpl : public TrunkModelImpl {
   const ModelTrajectorySet& trajectory_set() const { return set_; }
   // [B, K, T, 2] on `device` for the batch's state.
   torch::Tensor elements(const torch::Tensor& state, const torch::Device& device);
-  // `logits` [B, K] with every agent's padding (model_inputs.hpp) set to kPaddingLogit.
+  // `logits` [B, K + E] with every agent's padding (model_inputs.hpp) set to
+  // kPaddingLogit; the E columns after the set's K (a CoverNet's physics element) are
+  // never padding.
   torch::Tensor without_padding(const torch::Tensor& logits, const torch::Tensor& state) const;
 
  protected:
+  // fc2 gives set.size() * fc2_outputs_per_element + extra_fc2_outputs values.
+  SetModelImpl(const ModelConfig& config, ModelTrajectorySet set, std::int64_t fc2_outputs_per_element,
+               std::int64_t extra_fc2_outputs);
+
   ModelTrajectorySet set_;
   torch::Tensor fixed_buffer_;  // [K, T, 2] for fixed sets
 };
@@ -79,6 +90,11 @@ class CoverNetImpl : public SetModelImpl {
   CoverNetImpl(const ModelConfig& config, ModelTrajectorySet set);
   ModelOutput forward(const torch::Tensor& images, const torch::Tensor& state) override;
   torch::Tensor loss(const ModelOutput& output, const torch::Tensor& state, const torch::Tensor& future) override;
+  // K, plus 1 with the physics element: the number of modes.
+  std::int64_t num_modes() const { return set_.size() + (cv_times_.defined() ? 1 : 0); }
+
+ private:
+  torch::Tensor cv_times_;  // [T] the physics element's times (physics_element.hpp); undefined without one
 };
 
 class MtpImpl : public TrunkModelImpl {

@@ -8,6 +8,7 @@
 #include "covernet/io/json_file.hpp"
 #include "covernet/model/matching.hpp"
 #include "covernet/model/models.hpp"
+#include "covernet/model/physics_element.hpp"
 
 namespace covernet::model {
 
@@ -52,7 +53,11 @@ torch::Tensor TrunkModelImpl::head(const torch::Tensor& images, const torch::Ten
 // ---------------------------------------------------------------- set models
 
 SetModelImpl::SetModelImpl(const ModelConfig& config, ModelTrajectorySet set, std::int64_t fc2_outputs_per_element)
-    : TrunkModelImpl(config, set.size() * fc2_outputs_per_element), set_(std::move(set)) {
+    : SetModelImpl(config, std::move(set), fc2_outputs_per_element, /*extra_fc2_outputs=*/0) {}
+
+SetModelImpl::SetModelImpl(const ModelConfig& config, ModelTrajectorySet set, std::int64_t fc2_outputs_per_element,
+                           std::int64_t extra_fc2_outputs)
+    : TrunkModelImpl(config, set.size() * fc2_outputs_per_element + extra_fc2_outputs), set_(std::move(set)) {
   if (set_.horizon() != config.horizon_points) {
     throw InputError("trajectory set: " + std::to_string(set_.horizon()) + " points per trajectory, the model predicts " +
                      std::to_string(config.horizon_points));
@@ -61,8 +66,12 @@ SetModelImpl::SetModelImpl(const ModelConfig& config, ModelTrajectorySet set, st
 }
 
 torch::Tensor SetModelImpl::without_padding(const torch::Tensor& logits, const torch::Tensor& state) const {
-  const torch::Tensor mask = set_.padding_mask(state, logits.device());
-  return mask.defined() ? logits.masked_fill(mask, kPaddingLogit) : logits;
+  torch::Tensor mask = set_.padding_mask(state, logits.device());
+  if (!mask.defined()) return logits;
+  if (const std::int64_t extra = logits.size(1) - mask.size(1); extra > 0) {
+    mask = torch::cat({mask, torch::zeros({mask.size(0), extra}, mask.options())}, 1);
+  }
+  return logits.masked_fill(mask, kPaddingLogit);
 }
 
 torch::Tensor SetModelImpl::elements(const torch::Tensor& state, const torch::Device& device) {
@@ -70,8 +79,17 @@ torch::Tensor SetModelImpl::elements(const torch::Tensor& state, const torch::De
   return fixed_buffer_.to(device).unsqueeze(0).expand({state.size(0), set_.size(), set_.horizon(), 2});
 }
 
+namespace {
+
+bool has_physics_element(const ModelConfig& c) { return c.physics_element != config::PhysicsElement::kNone; }
+
+}  // namespace
+
 CoverNetImpl::CoverNetImpl(const ModelConfig& config, ModelTrajectorySet set)
-    : SetModelImpl(config, std::move(set), /*fc2_outputs_per_element=*/1) {}
+    : SetModelImpl(config, std::move(set), /*fc2_outputs_per_element=*/1,
+                   /*extra_fc2_outputs=*/has_physics_element(config) ? 1 : 0) {
+  if (has_physics_element(config)) cv_times_ = constant_velocity_times(config.horizon_points);
+}
 
 ModelOutput CoverNetImpl::forward(const torch::Tensor& images, const torch::Tensor& state) {
   const torch::Tensor logits = without_padding(head(images, state), state);  // no ReLU: logits may be negative
@@ -79,6 +97,10 @@ ModelOutput CoverNetImpl::forward(const torch::Tensor& images, const torch::Tens
   out.raw = logits;
   out.probabilities = torch::softmax(logits, 1);
   out.modes = elements(state, logits.device());
+  if (cv_times_.defined()) {
+    // The physics element last: [B, K + 1, T, 2].
+    out.modes = torch::cat({out.modes, constant_velocity_element(state, cv_times_, logits.device()).unsqueeze(1)}, 1);
+  }
   return out;
 }
 

@@ -48,6 +48,18 @@ std::string LoaderOptions::validate() const {
   if (horizon_points < 1) return "horizon_points = " + std::to_string(horizon_points) + ": must be >= 1";
   if (threads < 1) return "loader threads = " + std::to_string(threads) + ": must be >= 1";
   if (prefetch_batches < 1) return "prefetch_batches = " + std::to_string(prefetch_batches) + ": must be >= 1";
+  const LoaderAugmentation& a = augmentation;
+  if (std::string problem = a.options.validate(); !problem.empty()) return problem;
+  if (a.options.transforms()) {
+    if (std::string problem = a.raster.validate(); !problem.empty()) return "augmentation: " + problem;
+    if (a.raster.rows != rows || a.raster.cols != cols) {
+      return "augmentation: raster geometry " + std::to_string(a.raster.rows) + "x" + std::to_string(a.raster.cols) +
+             ": must be the loader's raster size " + std::to_string(rows) + "x" + std::to_string(cols);
+    }
+  }
+  if (a.options.history_dropout > 0.0 && !a.render_without_history) {
+    return "augmentation.history_dropout > 0 needs a raster source without history (render_without_history)";
+  }
   return "";
 }
 
@@ -90,26 +102,39 @@ Batch BatchLoader::build(std::size_t job) const {
   b.images.resize(n * image_floats);
   b.state.resize(n * kStateSize);
   b.future.resize(n * static_cast<std::size_t>(horizon) * 2);
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(rows) * cols * 3);
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(rows) * cols * 3), warped;
+  const LoaderAugmentation& augment = options_.augmentation;
+  const bool augmenting = augment.options.any();
+  if (augment.options.transforms()) warped.resize(rgb.size());
   for (std::size_t j = 0; j < n; ++j) {
     const data::AgentSample& s = samples_[b.samples[j]];
+    const SampleAugmentation draw =
+        augmenting ? draw_augmentation(augment.options, augment.seed, augment.epoch, b.samples[j]) : SampleAugmentation{};
     if (s.future_agent.size() < static_cast<std::size_t>(horizon)) {
       throw InputError(located(s.token(), "future has " + std::to_string(s.future_agent.size()) +
                                               " points, the model needs " + std::to_string(horizon)));
     }
     for (int t = 0; t < horizon; ++t) {
-      const geometry::Vec2 p = s.future_agent[t];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+      const geometry::Vec2 given = s.future_agent[t];
+      if (!std::isfinite(given.x) || !std::isfinite(given.y)) {
         throw InputError(located(s.token(), "future point " + std::to_string(t) + " is not finite"));
       }
+      // The future moves with the raster (augmentation.hpp): the same map pixels.
+      const geometry::Vec2 p = draw.moves() ? draw.apply(given) : given;
       b.future[(j * horizon + t) * 2] = static_cast<float>(p.x);
       b.future[(j * horizon + t) * 2 + 1] = static_cast<float>(p.y);
     }
-    const auto state = model_state(s);
+    const data::ModelKinematics kinematics = data::model_input_kinematics(s);
+    const auto state = model_state(draw.drop_state ? without_dynamics(kinematics) : kinematics);
     std::copy(state.begin(), state.end(), b.state.begin() + j * kStateSize);
     std::fill(rgb.begin(), rgb.end(), 0);
-    render_(s, rgb);
-    rgb_to_chw(rgb, rows, cols, b.images.data() + j * image_floats);
+    (draw.drop_history ? augment.render_without_history : render_)(s, rgb);
+    if (draw.moves()) {
+      warp_raster(rgb, warped, augment.raster, draw);
+      rgb_to_chw(warped, rows, cols, b.images.data() + j * image_floats);
+    } else {
+      rgb_to_chw(rgb, rows, cols, b.images.data() + j * image_floats);
+    }
   }
   return b;
 }

@@ -4,7 +4,8 @@
 // fly and assemble whole batches ahead of the training step (a bounded queue).
 //
 // The raster source is a value (RenderFn) so that tests feed small synthetic images; the
-// trainer uses raster::Rasterizer::render_into for real data.
+// trainer uses raster::Rasterizer::render_into for real data. The training loader also
+// augments its samples (LoaderAugmentation, train/augmentation.hpp); off by default.
 
 #include <array>
 #include <condition_variable>
@@ -19,9 +20,11 @@
 #include <thread>
 #include <vector>
 
+#include "covernet/config/augmentation_config.hpp"
 #include "covernet/data/agent_sample.hpp"
 #include "covernet/data/nuscenes/split_samples.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/train/augmentation.hpp"
 
 namespace covernet::train {
 
@@ -48,11 +51,23 @@ struct Batch {
   int size() const { return static_cast<int>(samples.size()); }
 };
 
+// Per-sample augmentation (train/augmentation.hpp): set on the fitted split's loader
+// only. Sample i of epoch e draws draw_augmentation(options, seed, e, i): the batches do
+// not depend on the thread count, as without augmentation.
+struct LoaderAugmentation {
+  config::AugmentationConfig options;  // all off by default
+  std::uint64_t seed = 0;
+  int epoch = 0;
+  RasterGeometry raster;  // where render draws the agent; its size the loader's (when transforms())
+  RenderFn render_without_history;  // the raster with history_s = 0 (when history_dropout > 0)
+};
+
 struct LoaderOptions {
   int rows = 0, cols = 0;    // raster size, pixels
   int horizon_points = 12;   // T of every future
   int threads = 2;           // worker threads, >= 1
   int prefetch_batches = 4;  // most batches built ahead of the consumer, >= 1
+  LoaderAugmentation augmentation;
   std::string validate() const;
 };
 

@@ -63,6 +63,13 @@ TrainResult train(const TrainConfig& config, const std::filesystem::path& run_di
   }
   const raster::Rasterizer rasterizer(tables, config.raster);
   inputs.render = rasterizer_render(rasterizer);
+  // History dropout draws some training rasters without history, from the same rasterizer
+  // (and its map cache).
+  if (config.augmentation.history_dropout > 0.0) {
+    inputs.render_without_history = [&rasterizer](const data::AgentSample& sample, std::span<std::uint8_t> rgb) {
+      rasterizer.render_into(sample.token(), rgb, 0.0);
+    };
+  }
   inputs.rows = config.raster.rows();
   inputs.cols = config.raster.cols();
   return train_on(config, inputs, run_dir, options);

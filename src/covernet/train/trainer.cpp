@@ -23,6 +23,7 @@
 #include "covernet/io/json_file.hpp"
 #include "covernet/train/checkpoint.hpp"
 #include "covernet/train/device.hpp"
+#include "covernet/train/init_weights.hpp"
 #include "covernet/train/memory_plan.hpp"
 
 namespace covernet::train {
@@ -344,6 +345,9 @@ std::size_t check_run(const TrainConfig& config, const TrainInputs& inputs, cons
   if (config.model.horizon_points < 1) throw InputError("config: model.horizon_points must be >= 1");
   if (std::string problem = options.validate(); !problem.empty()) throw InputError("RunOptions." + problem);
   if (!inputs.render) throw std::invalid_argument("train_on: no raster source");
+  if (config.augmentation.history_dropout > 0.0 && !inputs.render_without_history) {
+    throw std::invalid_argument("train_on: augmentation.history_dropout > 0 and no raster source without history");
+  }
   const int world_size = options.distributed.world_size;
   if (config.batch_size % world_size != 0) {
     throw InputError("batch_size = " + std::to_string(config.batch_size) + ": must be a multiple of WORLD_SIZE = " +
@@ -434,6 +438,28 @@ bool resume_from_checkpoint(Run& run) {
   return true;
 }
 
+// A fresh run's weights from init.checkpoint (init_weights.hpp), said on stderr and in
+// RUN_DIR/init.json.
+void init_model(Run& run, const fs::path& run_dir) {
+  InitReport report = load_init_weights(*run.net, run.config.model, run.config.init);
+  if (!run.config.init.freeze.empty()) {
+    std::int64_t frozen = 0, elements = 0;
+    for (const auto& p : run.net->parameters()) {
+      if (!p.requires_grad()) elements += p.numel(), ++frozen;
+    }
+    std::string prefixes;
+    for (const std::string& f : run.config.init.freeze) prefixes += (prefixes.empty() ? "" : ", ") + f;
+    report.lines.push_back("covernet train: init: frozen " + prefixes + ": " + std::to_string(frozen) +
+                           " parameters (" + std::to_string(elements) +
+                           " weights) not trained, BatchNorm layers under them kept in eval mode");
+  }
+  if (!run.main) return;
+  if (run.options.show_progress) {
+    for (const std::string& line : report.lines) std::cerr << line << "\n";
+  }
+  io::write_text_atomic(run_dir / "init.json", report.to_json().dump(2) + "\n");
+}
+
 // The model (seeded from the config: a run's initial weights are a function of its
 // config), its optimizer, and the state to start from: a checkpoint's with resume, a
 // fresh one otherwise (refused when RUN_DIR already holds a run).
@@ -450,7 +476,10 @@ void start_run(Run& run, const fs::path& run_dir) {
   run.net = factory(run.config.model);  // initialised on the CPU: the same weights on every device
   plan_step_memory(run, available);
   place_model(run);
-  run.optimizer = make_optimizer(run.config, run.net->parameters());
+  // Frozen parameters (init.freeze) are left out of the optimiser, fresh run or resumed.
+  run.optimizer = make_optimizer(run.config, run.config.init.freeze.empty()
+                                                 ? run.net->parameters()
+                                                 : freeze_parameters(*run.net, run.config.init));
   bool resumed = false;
   std::error_code ec;
   if (run.options.resume) {
@@ -459,6 +488,8 @@ void start_run(Run& run, const fs::path& run_dir) {
     throw InputError(located(run_dir.string(), "already holds a training run (last.pt): resume it, or choose an "
                                                "empty RUN_DIR"));
   }
+  // A fresh run only: a resumed one has its own weights, which init must not overwrite.
+  if (!resumed && run.config.init.enabled()) init_model(run, run_dir);
   if (!run.main) {
     // Each rank draws its own model randomness (e.g. MTP's random tie-breaks).
     torch::manual_seed(derive_seed(run.config.seed, 0x72616e6b,
@@ -556,8 +587,11 @@ EpochWork train_epoch(Run& run, Communicator& comm, ProgressLine& progress, cons
                             {.shuffle = true, .drop_last = true, .rank = run.env().rank,
                              .world_size = run.env().world_size});
   jobs.erase(jobs.begin(), jobs.begin() + std::min<std::int64_t>(run.state.step_in_epoch, jobs.size()));
-  BatchLoader loader(run.inputs.train_samples, run.inputs.render, std::move(jobs), loader_options);
+  LoaderOptions epoch_options = loader_options;
+  epoch_options.augmentation.epoch = epoch;  // the draws are a function of (seed, epoch, sample)
+  BatchLoader loader(run.inputs.train_samples, run.inputs.render, std::move(jobs), epoch_options);
   run.net->train();
+  keep_frozen_batchnorm_in_eval(*run.net, run.config.init);
   const std::int64_t total_steps = static_cast<std::int64_t>(run.steps_per_epoch) * c.epochs;
   while (auto batch = loader.next()) {
     const auto step_start = Clock::now();
@@ -599,6 +633,7 @@ void finish_epoch(Run& run, const EpochWork& work, int epoch, Clock::time_point 
   Validation val;
   if (run.main) val = validate(run.net, run.inputs, run.horizon, run.config.batch_size);
   run.net->train();
+  keep_frozen_batchnorm_in_eval(*run.net, run.config.init);
   RunState next = state;
   next.epoch = epoch + 1;
   next.step_in_epoch = 0;
@@ -697,6 +732,10 @@ TrainResult train_on(const TrainConfig& config, const TrainInputs& inputs, const
   loader_options.horizon_points = run.horizon;
   loader_options.threads = config.loader_threads > 0 ? config.loader_threads : static_cast<int>(cores);
   loader_options.prefetch_batches = options.prefetch_batches;
+  // The fitted split's loader only: validation renders through the learned Predictor.
+  loader_options.augmentation = {.options = config.augmentation, .seed = config.seed, .epoch = 0,
+                                 .raster = raster_geometry(config.raster),
+                                 .render_without_history = inputs.render_without_history};
   ProgressLine progress(options.show_progress && run.main);
   run.start = Clock::now();
   for (int epoch = run.state.epoch; epoch < config.epochs; ++epoch) {
@@ -721,6 +760,45 @@ LoadedModel load_checkpoint_model(const fs::path& checkpoint, const ModelFactory
   load_model_weights(p, *loaded.model, where);
   loaded.model->eval();
   return loaded;
+}
+
+}  // namespace covernet::train
+
+namespace covernet::train {
+
+namespace {
+
+// The tensors of a Module::save archive: its own parameters and buffers under their
+// names, each child's under "<child>." (the names named_parameters gives).
+void collect_tensors(torch::serialize::InputArchive& archive, const std::string& prefix,
+                     std::vector<std::pair<std::string, torch::Tensor>>& out) {
+  for (const std::string& key : archive.keys()) {
+    torch::Tensor t;
+    if (archive.try_read(key, t)) {
+      out.emplace_back(prefix + key, t);
+      continue;
+    }
+    torch::serialize::InputArchive child;
+    if (archive.try_read(key, child)) collect_tensors(child, prefix + key + ".", out);
+  }
+}
+
+}  // namespace
+
+CheckpointTensors read_checkpoint_tensors(const fs::path& checkpoint) {
+  const std::string where = checkpoint.string();
+  Payload p;
+  open_payload(read_checkpoint_file(checkpoint), where, p);
+  CheckpointTensors out;
+  out.meta = p.meta;
+  try {
+    torch::serialize::InputArchive archive;
+    p.root.read("model", archive);
+    collect_tensors(archive, "", out.tensors);
+  } catch (const c10::Error& e) {
+    throw InputError(located(where, std::string("checkpoint weights unreadable: ") + e.what_without_backtrace()));
+  }
+  return out;
 }
 
 }  // namespace covernet::train

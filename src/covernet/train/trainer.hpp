@@ -40,6 +40,9 @@ using ModelFactory = std::function<std::shared_ptr<model::TrajectoryModelImpl>(c
 struct TrainInputs {
   std::vector<data::AgentSample> train_samples, val_samples;
   RenderFn render;
+  // The same without history (raster.history_s = 0): the fitted split's history dropout
+  // (config.augmentation.history_dropout > 0) draws with it; empty otherwise.
+  RenderFn render_without_history;
   int rows = 0, cols = 0;  // raster size render draws
   ModelFactory make_model;  // empty: model::make_model
 };
