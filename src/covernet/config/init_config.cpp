@@ -36,12 +36,16 @@ void read_freeze(ObjectReader& r, std::vector<std::string>& out) {
   for (std::size_t i = 0; i < prefixes.size(); ++i) {
     const std::string& p = prefixes[i];
     const std::string field = "freeze[" + std::to_string(i) + "]";
+    // Appended to a named string: GCC 12 warns (-Wrestrict, falsely) on "'" + temporary.
+    std::string quoted = "'";
+    quoted += io::cut_for_message(p);
+    quoted += "'";
     if (p.empty() || p.front() == '.' || p.back() == '.') {
-      r.fail(field, "'" + io::cut_for_message(p) + "' is not a parameter-name prefix (e.g. backbone.layer1)");
+      r.fail(field, quoted + " is not a parameter-name prefix (e.g. backbone.layer1)");
     }
     if (std::find(prefixes.begin(), prefixes.begin() + static_cast<std::ptrdiff_t>(i), p) !=
         prefixes.begin() + static_cast<std::ptrdiff_t>(i)) {
-      r.fail(field, "'" + io::cut_for_message(p) + "' is listed twice");
+      r.fail(field, quoted + " is listed twice");
     }
   }
   out = std::move(prefixes);

@@ -689,7 +689,9 @@ void Experiment::stage_curve() {
 std::size_t Experiment::modes_of(const ModelEntry& m) const {
   if (m.kind == PredictorKind::kMtp) return static_cast<std::size_t>(m.num_modes);
   if (m.kind == PredictorKind::kCoverNet || m.kind == PredictorKind::kMultiPath) {
-    return sets_.at(m.set)->outcome.summary.at("k").get<std::size_t>();
+    // CoverNet's physics element (model/physics_element.hpp) is one mode more.
+    const bool physics = m.training.model.physics_element != config::PhysicsElement::kNone;
+    return sets_.at(m.set)->outcome.summary.at("k").get<std::size_t>() + (physics ? 1 : 0);
   }
   return 1;
 }

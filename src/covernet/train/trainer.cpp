@@ -762,10 +762,6 @@ LoadedModel load_checkpoint_model(const fs::path& checkpoint, const ModelFactory
   return loaded;
 }
 
-}  // namespace covernet::train
-
-namespace covernet::train {
-
 namespace {
 
 // The tensors of a Module::save archive: its own parameters and buffers under their
