@@ -16,6 +16,8 @@ namespace {
 
 using covernet::geometry::Vec2;
 using covernet::raster::detail::kCvLine5pxRadiusPx;
+using covernet::raster::detail::kLaneMergeTolerancePx;
+using covernet::raster::detail::merge_collinear;
 using covernet::raster::detail::stroke_polyline;
 using covernet::raster::detail::stroke_segment;
 
@@ -145,6 +147,120 @@ TEST(LaneStroke, CloseToOpenCvThickPolylines) {
   std::printf("stroke vs cv::polylines: IoU %.4f, OpenCV pixels missed %.4f\n", iou, miss);
   EXPECT_GE(iou, 0.97);
   EXPECT_LE(miss, 0.015);
+}
+
+// ---- merge_collinear ----
+
+double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const double dx = b.x - a.x, dy = b.y - a.y, len2 = dx * dx + dy * dy;
+  const double t = len2 > 0.0 ? std::clamp(((p.x - a.x) * dx + (p.y - a.y) * dy) / len2, 0.0, 1.0) : 0.0;
+  return std::hypot(p.x - (a.x + t * dx), p.y - (a.y + t * dy));
+}
+
+double distance_to_polyline(const Vec2& p, const std::vector<Vec2>& pts) {
+  double d = std::hypot(p.x - pts[0].x, p.y - pts[0].y);
+  for (std::size_t i = 0; i + 1 < pts.size(); ++i) d = std::min(d, distance_to_segment(p, pts[i], pts[i + 1]));
+  return d;
+}
+
+bool same(const Vec2& a, const Vec2& b) { return a.x == b.x && a.y == b.y; }
+
+// The indices in `in` of the points of `out` (a subsequence of copies, first and last kept).
+std::vector<std::size_t> kept_indices(const std::vector<Vec2>& in, const std::vector<Vec2>& out) {
+  std::vector<std::size_t> idx;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < in.size() && j < out.size(); ++i) {
+    if (same(in[i], out[j])) idx.push_back(i), ++j;
+  }
+  EXPECT_EQ(idx.size(), out.size()) << "out is not a subsequence of in";
+  return idx;
+}
+
+// A straight lane at 1 m (10 px) steps, at an angle that makes every coordinate inexact:
+// one chord, its two ends.
+TEST(MergeCollinear, AStraightLaneIsOneChord) {
+  std::vector<Vec2> pts, out;
+  for (int i = 0; i <= 50; ++i) pts.push_back({3.1 + 10 * i * std::cos(0.7), 401.3 - 10 * i * std::sin(0.7)});
+  merge_collinear(pts, kLaneMergeTolerancePx, out);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_TRUE(same(out[0], pts.front()));
+  EXPECT_TRUE(same(out[1], pts.back()));
+}
+
+// Corners and a lane that turns back keep their turning points; nothing is merged across.
+TEST(MergeCollinear, KeepsCornersAndTurningBack) {
+  std::vector<Vec2> out;
+  merge_collinear(std::vector<Vec2>{{0, 0}, {10, 0}, {20, 0}, {20, 10}, {20, 20}}, 0.05, out);
+  EXPECT_EQ(out, (std::vector<Vec2>{{0, 0}, {20, 0}, {20, 20}}));
+  // Straight back along itself: every point is on the line, but the chord would not pass
+  // through (20, 0).
+  merge_collinear(std::vector<Vec2>{{0, 0}, {10, 0}, {20, 0}, {10, 0}, {0, 0}}, 0.05, out);
+  EXPECT_EQ(out, (std::vector<Vec2>{{0, 0}, {20, 0}, {0, 0}}));
+  merge_collinear(std::vector<Vec2>{}, 0.05, out);
+  EXPECT_TRUE(out.empty());
+  merge_collinear(std::vector<Vec2>{{1, 2}}, 0.05, out);
+  EXPECT_EQ(out, (std::vector<Vec2>{{1, 2}}));
+  merge_collinear(std::vector<Vec2>{{1, 2}, {1, 2}, {5, 2}}, 0.05, out);  // a repeated point
+  EXPECT_TRUE(same(out.front(), {1, 2}) && same(out.back(), {5, 2}));
+}
+
+// An arc of radius R = 10,000 px at 10 px steps (angle step 0.001 rad). A chord over k
+// steps passes its farthest inner point at R (1 - cos(k 0.001 / 2)) for even k and
+// R (cos(0.0005) - cos(k 0.0005)) for odd k: 0.045 px at k = 6, 0.060 at k = 7. At a
+// 0.05 px tolerance each chord is 6 steps: 60 steps -> 10 chords, every 6th point kept.
+TEST(MergeCollinear, AGentleArcByHand) {
+  std::vector<Vec2> pts, out;
+  const double R = 10000.0;
+  for (int i = 0; i <= 60; ++i) pts.push_back({250 + R * std::sin(i * 0.001), 250 + R - R * std::cos(i * 0.001)});
+  merge_collinear(pts, 0.05, out);
+  const auto idx = kept_indices(pts, out);
+  ASSERT_EQ(idx.size(), 11u);
+  for (std::size_t k = 0; k < idx.size(); ++k) EXPECT_EQ(idx[k], 6 * k);
+}
+
+// The contract on random centerlines, straight, gently and sharply curved: every dropped
+// point lies within the tolerance of the chord that replaced it; and the capsules of
+// the merged and the original polylines differ only at pixels whose distance to the
+// original is within the tolerance of the radius (their rim).
+TEST(MergeCollinear, ChordsStayWithinTheToleranceAndChangeOnlyTheRim) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> start(40.0, 160.0), heading(0.0, 6.3);
+  const double turns[] = {0.0, 1e-4, 3e-3, 0.05, 0.3};
+  std::size_t dropped = 0, changed = 0, drawn = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const double turn = turns[trial % 5], tol = trial % 2 == 0 ? kLaneMergeTolerancePx : 0.2;
+    double x = start(rng), y = start(rng), yaw = heading(rng);
+    std::vector<Vec2> pts{{x, y}}, out;
+    for (int i = 0; i < 30; ++i) {
+      yaw += std::uniform_real_distribution<double>(-turn, turn)(rng);
+      x += 10 * std::cos(yaw), y += 10 * std::sin(yaw);
+      pts.push_back({x, y});
+    }
+    merge_collinear(pts, tol, out);
+    const auto idx = kept_indices(pts, out);
+    ASSERT_EQ(idx.front(), 0u);
+    ASSERT_EQ(idx.back(), pts.size() - 1);
+    for (std::size_t k = 0; k + 1 < idx.size(); ++k) {
+      for (std::size_t i = idx[k] + 1; i < idx[k + 1]; ++i) {
+        EXPECT_LE(distance_to_segment(pts[i], out[k], out[k + 1]), tol + 1e-9) << "trial " << trial << " point " << i;
+      }
+    }
+    dropped += pts.size() - out.size();
+    cv::Mat whole(500, 500, CV_8U, cv::Scalar(0)), merged(500, 500, CV_8U, cv::Scalar(0));
+    stroke_polyline(whole, pts, kCvLine5pxRadiusPx, 1);
+    stroke_polyline(merged, out, kCvLine5pxRadiusPx, 1);
+    for (int r = 0; r < whole.rows; ++r) {
+      for (int c = 0; c < whole.cols; ++c) {
+        if (whole.at<std::uint8_t>(r, c) == merged.at<std::uint8_t>(r, c)) continue;
+        ++changed;
+        const double d = distance_to_polyline({double(c), double(r)}, pts);
+        EXPECT_NEAR(d, kCvLine5pxRadiusPx, tol + 1e-9) << "trial " << trial << " pixel (" << r << ", " << c << ")";
+      }
+    }
+    drawn += cv::countNonZero(whole);
+  }
+  std::printf("merge_collinear: %zu points dropped; %zu of %zu stroked pixels changed\n", dropped, changed, drawn);
+  EXPECT_GT(dropped, 200u);  // the straight and gently curved lanes did merge
 }
 
 }  // namespace

@@ -21,6 +21,24 @@ inline void hull_disc(const geometry::Vec2& p, double r2, int row, double& lo, d
   }
 }
 
+// memset(p, label, n) for n >= 1, inline: most spans are ~7 bytes, where the call and its
+// size dispatch cost as much as the stores. Two overlapping stores cover 1..16 bytes.
+inline void fill_span(std::uint8_t* p, std::size_t n, std::uint8_t label) {
+  const std::uint64_t eight = 0x0101010101010101ull * label;
+  if (n >= 8 && n <= 16) {
+    std::memcpy(p, &eight, 8);
+    std::memcpy(p + n - 8, &eight, 8);
+  } else if (n >= 4 && n < 8) {
+    const auto four = static_cast<std::uint32_t>(eight);
+    std::memcpy(p, &four, 4);
+    std::memcpy(p + n - 4, &four, 4);
+  } else if (n < 4) {
+    p[0] = label, p[n / 2] = label, p[n - 1] = label;
+  } else {
+    std::memset(p, label, n);
+  }
+}
+
 // stroke_segment, without the disc about `a` when `skip_start_disc` (a polyline's inner
 // joint: the segment before drew that disc already).
 void stroke(cv::Mat& labels, geometry::Vec2 a, geometry::Vec2 b, double r, std::uint8_t label, bool skip_start_disc) {
@@ -60,9 +78,40 @@ void stroke(cv::Mat& labels, geometry::Vec2 a, geometry::Vec2 b, double r, std::
     if (lo > hi) continue;
     const double c0 = std::max(0.0, std::ceil(lo - kSlack)), c1 = std::min(col_max, std::floor(hi + kSlack));
     if (c0 > c1) continue;
-    std::memset(labels.ptr<std::uint8_t>(row) + static_cast<int>(c0), label, static_cast<std::size_t>(c1 - c0) + 1);
+    fill_span(labels.ptr<std::uint8_t>(row) + static_cast<int>(c0), static_cast<std::size_t>(c1 - c0) + 1, label);
   }
 }
+
+double cross(const geometry::Vec2& a, const geometry::Vec2& b) { return a.x * b.y - a.y * b.x; }
+
+// The directions d from a chord's start with cross(lo, d) >= 0 and cross(d, hi) >= 0:
+// those whose line passes within the tolerance of each point added (each point's own
+// wedge is its direction turned by +-asin(tolerance / distance); all are < 90 degrees
+// wide, so two cross products decide membership).
+struct Wedge {
+  bool bounded = false;  // no point beyond the tolerance yet: every direction passes
+  bool empty = false;
+  geometry::Vec2 lo{}, hi{};
+
+  bool admits(const geometry::Vec2& d) const {
+    return !empty && (!bounded || (cross(lo, d) >= 0.0 && cross(d, hi) >= 0.0 && d.x * lo.x + d.y * lo.y > 0.0));
+  }
+  // Narrows to the directions that also pass within `tolerance` of the point at offset d
+  // (length `length`) from the start.
+  void narrow(const geometry::Vec2& d, double length, double tolerance) {
+    if (length <= tolerance) return;  // the start itself is within tolerance of it
+    const double s = tolerance / length, c = std::sqrt(1.0 - s * s);
+    const geometry::Vec2 u{d.x / length, d.y / length};
+    const geometry::Vec2 point_lo{u.x * c + u.y * s, -u.x * s + u.y * c}, point_hi{u.x * c - u.y * s, u.x * s + u.y * c};
+    if (!bounded) {
+      lo = point_lo, hi = point_hi, bounded = true;
+      return;
+    }
+    if (cross(lo, point_lo) > 0.0) lo = point_lo;  // the tighter (more counter-clockwise) bound
+    if (cross(point_hi, hi) > 0.0) hi = point_hi;  // the tighter (more clockwise) bound
+    empty |= cross(lo, hi) < 0.0 || lo.x * hi.x + lo.y * hi.y <= 0.0;
+  }
+};
 
 void check_labels(const cv::Mat& labels) {
   if (labels.type() != CV_8UC1) throw std::invalid_argument("lane stroke: needs CV_8UC1 labels");
@@ -78,6 +127,29 @@ void stroke_segment(cv::Mat& labels, geometry::Vec2 a, geometry::Vec2 b, double 
 void stroke_polyline(cv::Mat& labels, std::span<const geometry::Vec2> points, double radius_px, std::uint8_t label) {
   check_labels(labels);
   for (std::size_t i = 0; i + 1 < points.size(); ++i) stroke(labels, points[i], points[i + 1], radius_px, label, i > 0);
+}
+
+void merge_collinear(std::span<const geometry::Vec2> points, double tolerance_px, std::vector<geometry::Vec2>& out) {
+  out.clear();
+  if (points.empty()) return;
+  out.push_back(points[0]);
+  std::size_t start = 0;
+  Wedge wedge;
+  double reach = 0.0;  // the farthest point from the start so far
+  for (std::size_t k = 1; k < points.size(); ++k) {
+    geometry::Vec2 d{points[k].x - points[start].x, points[k].y - points[start].y};
+    double length = std::sqrt(d.x * d.x + d.y * d.y);
+    if (k > start + 1 && !(length >= reach && wedge.admits(d))) {
+      start = k - 1;  // the chord ends at the point before: it starts the next one
+      out.push_back(points[start]);
+      wedge = Wedge{}, reach = 0.0;
+      d = {points[k].x - points[start].x, points[k].y - points[start].y};
+      length = std::sqrt(d.x * d.x + d.y * d.y);
+    }
+    wedge.narrow(d, length, tolerance_px);
+    reach = std::max(reach, length);
+  }
+  if (points.size() > 1) out.push_back(points.back());
 }
 
 }  // namespace covernet::raster::detail

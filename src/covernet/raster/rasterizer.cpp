@@ -111,6 +111,7 @@ struct Scratch {
   std::vector<std::vector<cv::Point>> rings, holes;
   std::vector<Vec2> points, clipped;  // one ring on its way to pixels
   std::vector<Vec2> lane_run;         // fast path: one run of lane segments of one label (px)
+  std::vector<Vec2> lane_merged;      // fast path: that run with its collinear points merged
 };
 
 Scratch& scratch() {
@@ -465,11 +466,13 @@ void fill_fast_polygon_layer(const FastView& v, const ns::MapExpansion& map, int
 // (the hue of color_by_yaw, binned to kLaneHueBins levels: at most ~3 levels of 255 off),
 // each drawn as capsules about its segments (detail/lane_stroke.hpp) at the radius that
 // best matches OpenCV's 5 px line. Consecutive drawn segments of one label are one run.
-void draw_fast_lanes(const FastView& v, const MapData& data, cv::Mat& labels, std::vector<Vec2>& run) {
+void draw_fast_lanes(const FastView& v, const MapData& data, cv::Mat& labels, std::vector<Vec2>& run,
+                     std::vector<Vec2>& merged) {
   int run_label = -1;
   auto flush = [&] {
     if (run.size() >= 2) {
-      detail::stroke_polyline(labels, run, detail::kCvLine5pxRadiusPx, static_cast<std::uint8_t>(run_label));
+      detail::merge_collinear(run, detail::kLaneMergeTolerancePx, merged);
+      detail::stroke_polyline(labels, merged, detail::kCvLine5pxRadiusPx, static_cast<std::uint8_t>(run_label));
     }
     run.clear();
   };
@@ -638,7 +641,7 @@ void Rasterizer::Impl::render_fast(const RasterOptions& p, ns::RecordIndex targe
   s.labels.create(v.rows, v.cols, CV_8U);
   clear_u8(s.labels);
   for (int li = 0; li < 3; ++li) fill_fast_polygon_layer(v, data->map, li, s);
-  draw_fast_lanes(v, *data, s.labels, s.lane_run);
+  draw_fast_lanes(v, *data, s.labels, s.lane_run, s.lane_merged);
   static const detail::LabelPainter painter(label_palette());
   painter.paint(s.labels, out);
   draw_fast_agents(p, target, v, out);

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -31,5 +32,24 @@ void stroke_segment(cv::Mat& labels, geometry::Vec2 a, geometry::Vec2 b, double 
 
 // The segments of a polyline (points in pixels), as stroke_segment each.
 void stroke_polyline(cv::Mat& labels, std::span<const geometry::Vec2> points, double radius_px, std::uint8_t label);
+
+// How far a merged chord may pass from the points it replaces, px. The map's straight
+// lanes are exactly collinear at 1 m steps (their points are off a line by rounding
+// only), so any small tolerance merges them; on curves 0.05 px merges little. A pixel
+// can only change where its centre is within this of the stroke's rim.
+inline constexpr double kLaneMergeTolerancePx = 0.05;
+
+// The polyline `points` with runs of nearly collinear points replaced by their chord:
+// out keeps the first and last points and, of the rest, those where the line turns by
+// more than the tolerance. Every dropped point lies within tolerance_px of the chord
+// that replaces it (and the chord within tolerance_px of the points' polyline), so the
+// capsules of radius r of `out` and of `points` differ only at pixels whose distance to
+// the polyline is within tolerance_px of r. Why: a straight 50 m lane is 50 capsules,
+// each stroking its ends' rows again (a vertical 10 px segment covers 17 rows); as one
+// capsule it is 1 set-up and 507 rows. Greedy from the first point, one pass: the
+// directions from the chord's start that pass within tolerance of every point so far
+// form a wedge, narrowed at each point; the chord ends where the next point leaves it
+// or comes nearer the start than one before it (a lane turning back).
+void merge_collinear(std::span<const geometry::Vec2> points, double tolerance_px, std::vector<geometry::Vec2>& out);
 
 }  // namespace covernet::raster::detail
