@@ -295,6 +295,15 @@ TEST(ExperimentConfig, ShippedConfigsParse) {
   EXPECT_EQ(finetuned->init_from, "covernet_hybrid_pretrain");
   EXPECT_EQ(finetuned->set, pretrain->set);  // the head transfers whole
   EXPECT_EQ(finetuned->training.init.load, config::InitLoad::kAll);
+  // Three seeds for MTP, MultiPath and the CoverNets the goals name; one pretraining run
+  // (each fine-tune seed starts from it) and one fixed eps = 8 run, to fit 45 minutes.
+  const std::vector<std::uint64_t> three = {0, 1, 2};
+  for (const char* name : {"mtp_3", "multipath_16", "covernet_fixed_eps4", "covernet_hybrid", "covernet_hybrid_finetuned"}) {
+    ASSERT_NE(mini.find_model(name), nullptr) << name;
+    EXPECT_EQ(mini.find_model(name)->seeds, three) << name;
+  }
+  EXPECT_TRUE(pretrain->seeds.empty());
+  EXPECT_TRUE(mini.find_model("covernet_fixed_eps8")->seeds.empty());
   const ExperimentConfig paper_splits =
       load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-paper.json");
   EXPECT_EQ(paper_splits.data.train_split, "train");
