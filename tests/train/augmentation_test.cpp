@@ -472,13 +472,9 @@ struct Recorder {
 
 TEST(TrainOnWithAugmentation, AugmentsTheFittedSplitOnlyAndValidatesTheSelectionSplitAsIs) {
   Recorder full, without_history;
-  TrainInputs in;
-  in.train_samples = testing::synthetic_samples(8, 11);
-  in.val_samples = testing::synthetic_samples(4, 12, 1000);
+  TrainInputs in = testing::tiny_inputs(8, 11, 4);
   in.render = full.render();
   in.render_without_history = without_history.render();
-  in.rows = testing::kTinyRows;
-  in.cols = testing::kTinyCols;
   in.make_model = testing::make_tiny_model;
   TrainConfig c = testing::tiny_config();
   c.epochs = 1;

@@ -27,12 +27,7 @@ fs::path tiny_run(const std::string& name) {
   const fs::path dir = covernet::testing::temp_dir(name);
   TrainConfig c = testing::tiny_config();
   c.epochs = 1;
-  TrainInputs in;
-  in.train_samples = testing::synthetic_samples(8, 3);
-  in.val_samples = testing::synthetic_samples(4, 4, 100);
-  in.render = testing::synthetic_render;
-  in.rows = testing::kTinyRows;
-  in.cols = testing::kTinyCols;
+  TrainInputs in = testing::tiny_inputs(8, 3, 4);
   in.make_model = testing::make_tiny_model;
   RunOptions options;
   options.show_progress = false;

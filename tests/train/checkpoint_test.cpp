@@ -109,6 +109,22 @@ TEST(CheckpointFile, RoundTripsAndKeepsThePreviousFile) {
   EXPECT_EQ(static_cast<unsigned char>(bytes[16]), 14);
 }
 
+// The fingerprint is the header's CRC-32 and size: crc32("123456789") = 0xCBF43926 (the
+// check value of CRC-32/IEEE), little-endian, then 9 as a little-endian uint64.
+TEST(CheckpointFile, FingerprintIsTheHeadersCrcAndSize) {
+  const auto dir = covernet::testing::temp_dir("ckpt_fingerprint");
+  const fs::path path = dir / "best.pt";
+  EXPECT_EQ(checkpoint_fingerprint(path), "");  // missing
+  write_checkpoint_file(path, "123456789");
+  EXPECT_EQ(checkpoint_fingerprint(path), std::string("\x26\x39\xF4\xCB\x09\0\0\0\0\0\0\0", 12));
+  write_checkpoint_file(path, "123456780");  // same size, another CRC
+  EXPECT_NE(checkpoint_fingerprint(path), std::string("\x26\x39\xF4\xCB\x09\0\0\0\0\0\0\0", 12));
+  io::write_text_atomic(path, "CVNTCKPT but short");  // 18 bytes: no CRC and size to read
+  EXPECT_EQ(checkpoint_fingerprint(path), "");
+  io::write_text_atomic(path, std::string(40, 'x'));  // long enough, not a checkpoint
+  EXPECT_EQ(checkpoint_fingerprint(path), "");
+}
+
 TEST(CheckpointFile, DetectsTruncationAndCorruption) {
   const auto dir = covernet::testing::temp_dir("ckpt_corrupt");
   const fs::path path = dir / "c.pt";

@@ -140,11 +140,7 @@ TEST(InferenceModel, LoadsATrainedCheckpointAndAgreesWithTheLearnedPredictor) {
   TrainConfig c = testing::tiny_config();
   c.model.backbone = config::Backbone::kTiny;
   c.epochs = 1;
-  TrainInputs in;
-  in.train_samples = testing::synthetic_samples(8, 11);
-  in.render = testing::synthetic_render;
-  in.rows = testing::kTinyRows;
-  in.cols = testing::kTinyCols;
+  const TrainInputs in = testing::tiny_inputs(8, 11);
   set_compute_threads(1);
   RunOptions options;
   options.show_progress = false;

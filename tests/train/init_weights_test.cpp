@@ -53,13 +53,7 @@ TrainConfig covernet_config(const fs::path& set, std::uint64_t seed) {
 }
 
 TrainInputs inputs() {
-  TrainInputs in;
-  in.train_samples = testing::synthetic_samples(16, 21);
-  in.val_samples = testing::synthetic_samples(4, 22, 1000);
-  in.render = testing::synthetic_render;
-  in.rows = testing::kTinyRows;
-  in.cols = testing::kTinyCols;
-  return in;  // make_model: model::make_model, from the config's set file
+  return testing::tiny_inputs(16, 21, 4);  // make_model: model::make_model, from the config's set file
 }
 
 RunOptions quiet(bool resume = false) {

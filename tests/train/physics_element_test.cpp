@@ -43,11 +43,7 @@ TEST(PhysicsElement, CoverNetWithItTrainsCheckpointsAndPredicts) {
   c.model.trajectory_set = dir / "set.npy";
   c.model.physics_element = config::PhysicsElement::kConstantVelocityHeading;
   c.epochs = 1;
-  TrainInputs in;
-  in.train_samples = testing::synthetic_samples(8, 11);
-  in.render = testing::synthetic_render;
-  in.rows = testing::kTinyRows;
-  in.cols = testing::kTinyCols;
+  const TrainInputs in = testing::tiny_inputs(8, 11);
   set_compute_threads(1);
   RunOptions options;
   options.show_progress = false;

@@ -16,6 +16,7 @@
 #include "covernet/model/trajectory_model.hpp"
 #include "covernet/train/loader.hpp"
 #include "covernet/train/train.hpp"
+#include "covernet/train/trainer.hpp"
 
 namespace covernet::testing {
 
@@ -113,6 +114,19 @@ inline void synthetic_render(const data::AgentSample& s, std::span<std::uint8_t>
       if (col < kTinyCols / 2) p[0] = red; else p[1] = green;
     }
   }
+}
+
+// Training inputs at the tiny size: `train` synthetic samples from `seed` and `val` from
+// seed + 1 (indices from 1000, so no token repeats one of the training samples), drawn by
+// synthetic_render. make_model is left unset (model::make_model, from the config).
+inline train::TrainInputs tiny_inputs(int train, std::uint64_t seed, int val = 0) {
+  train::TrainInputs in;
+  in.train_samples = synthetic_samples(train, seed);
+  if (val > 0) in.val_samples = synthetic_samples(val, seed + 1, 1000);
+  in.render = synthetic_render;
+  in.rows = kTinyRows;
+  in.cols = kTinyCols;
+  return in;
 }
 
 // A config for the tiny model: 32 x 32 rasters (1 m/px, 24 m ahead, 8 behind, 16 to each

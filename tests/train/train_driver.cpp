@@ -56,15 +56,11 @@ int main(int argc, char** argv) {
       return 2;
     }
     config.optimizer = *parsed_optimizer;
-    train::TrainInputs inputs;
-    inputs.train_samples = testing::synthetic_samples(samples, 11);
-    inputs.val_samples = testing::synthetic_samples(8, 12, 1000);
+    train::TrainInputs inputs = testing::tiny_inputs(samples, 11, 8);
     inputs.render = [delay_ms](const data::AgentSample& s, std::span<std::uint8_t> rgb) {
       if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
       testing::synthetic_render(s, rgb);
     };
-    inputs.rows = testing::kTinyRows;
-    inputs.cols = testing::kTinyCols;
     inputs.make_model = testing::make_tiny_model;
     train::RunOptions options;
     options.resume = resume;

@@ -19,12 +19,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 TrainInputs tiny_inputs(int train_samples = 24, int val_samples = 8) {
-  TrainInputs in;
-  in.train_samples = testing::synthetic_samples(train_samples, 11);
-  in.val_samples = testing::synthetic_samples(val_samples, 12, 1000);
-  in.render = testing::synthetic_render;
-  in.rows = testing::kTinyRows;
-  in.cols = testing::kTinyCols;
+  TrainInputs in = testing::tiny_inputs(train_samples, 11, val_samples);
   in.make_model = testing::make_tiny_model;
   return in;
 }

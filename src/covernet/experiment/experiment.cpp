@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -30,6 +29,7 @@
 #include "covernet/predict/physics.hpp"
 #include "covernet/predict/submission.hpp"
 #include "covernet/synth/dataroot.hpp"
+#include "covernet/train/checkpoint.hpp"
 #include "covernet/trajset/control_profiles.hpp"
 #include "covernet/trajset/distance.hpp"
 #include "covernet/trajset/coverage.hpp"
@@ -757,16 +757,14 @@ json Experiment::train_inputs(const ModelEntry& m, const Run& run) const {
 }
 
 // What a fine-tune starts from: the other entry's training (its stage's inputs) and the
-// checkpoint it wrote (the CRC-32 and size its header records, checkpoint.hpp: bytes
-// 12..23), so that the fine-tune reruns when that checkpoint changes, also when it was
+// checkpoint it wrote (the CRC-32 and size its header records: train::checkpoint_fingerprint),
+// so that the fine-tune reruns when that checkpoint changes, also when it was
 // retrained under the same inputs. "" while the checkpoint is not there yet.
 json Experiment::init_inputs(const ModelEntry& m, const Run& run) const {
   const ModelEntry& from = *config_.find_model(m.init_from);
   const Run from_run = init_source_run(from, run, m.training.seed);
-  std::string fingerprint;
-  std::ifstream in(run_dir() / init_checkpoint_of(from.name, from_run), std::ios::binary);
-  char header[24];
-  if (in.read(header, sizeof header)) fingerprint = bytes_hash(std::string_view(header + 12, 12));
+  const std::string header = train::checkpoint_fingerprint(run_dir() / init_checkpoint_of(from.name, from_run));
+  const std::string fingerprint = header.empty() ? "" : bytes_hash(header);
   return {{"model", from.name}, {"train", json_hash(train_inputs(from, from_run))}, {"checkpoint", fingerprint}};
 }
 

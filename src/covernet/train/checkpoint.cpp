@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr char kMagic[8] = {'C', 'V', 'N', 'T', 'C', 'K', 'P', 'T'};
+static_assert(kCheckpointMagic.size() == 8);
 constexpr std::uint32_t kVersion = 1;
 
 void put_u32(std::string& s, std::size_t at, std::uint32_t v) {
@@ -85,7 +85,7 @@ std::uint32_t crc32(std::span<const std::uint8_t> bytes, std::uint32_t crc) {
 void write_checkpoint_file(const fs::path& path, const std::string& payload, const CheckpointWriteOptions& options) {
   const bool keep_previous = options.keep_previous;
   std::string header(kCheckpointHeaderBytes, '\0');
-  std::memcpy(header.data(), kMagic, sizeof kMagic);
+  std::memcpy(header.data(), kCheckpointMagic.data(), kCheckpointMagic.size());
   put_u32(header, 8, kVersion);
   put_u32(header, 12, crc32(payload));
   put_u64(header, 16, payload.size());
@@ -215,7 +215,7 @@ std::string read_checkpoint_file(const fs::path& path) {
     throw InputError(located(where, "truncated: " + std::to_string(bytes.size()) + " bytes, shorter than the " +
                                         std::to_string(kCheckpointHeaderBytes) + "-byte checkpoint header"));
   }
-  if (std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
+  if (std::memcmp(bytes.data(), kCheckpointMagic.data(), kCheckpointMagic.size()) != 0) {
     throw InputError(located(where, "not a covernet checkpoint (bytes 0..7 are not \"CVNTCKPT\")"));
   }
   const auto version = static_cast<std::uint32_t>(get_le(bytes, 8, 4));

@@ -16,9 +16,11 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace covernet::train {
@@ -30,6 +32,18 @@ inline std::uint32_t crc32(const std::string& bytes) {
 }
 
 inline constexpr std::size_t kCheckpointHeaderBytes = 32;
+inline constexpr std::string_view kCheckpointMagic = "CVNTCKPT";
+
+// What names a checkpoint's payload without reading it: the CRC-32 and size its header
+// records (bytes 12..23, raw); "" when the file is missing, shorter than that or without
+// the magic. Inline and torch-free: the experiment hashes a fine-tune's source with it,
+// in builds without libtorch too.
+inline std::string checkpoint_fingerprint(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  char header[24];
+  if (!in.read(header, sizeof header) || std::string_view(header, 8) != kCheckpointMagic) return "";
+  return std::string(header + 12, 12);
+}
 
 struct CheckpointWriteOptions {
   bool keep_previous = false;  // rename an existing `path` to `path`.prev first (last.pt's fallback)
