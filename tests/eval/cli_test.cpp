@@ -86,6 +86,26 @@ TEST_F(EvalCli, PredictThenEvaluateMiniValEqualsTheDevkit) {
   }
 }
 
+// A one-mode baseline has no on-road alternative to its mode: --on-road-first leaves every
+// prediction as it was (on_road_first's rule), through the whole CLI and the real maps.
+TEST_F(EvalCli, OnRoadFirstLeavesOneModePredictionsAsTheyWere) {
+  const auto plain = dir_ / "plain.json", on_road = dir_ / "on_road.json";
+  auto r = run("predict --dataroot " + dataroot() + " --split mini_val --model constant_velocity_heading --out " +
+               plain.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run("predict --dataroot " + dataroot() + " --split mini_val --model constant_velocity_heading --on-road-first "
+          "--out " + on_road.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.last_line()).at("on_road_first"), true);
+  const auto a = predict::read_submission(plain), b = predict::read_submission(on_road);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].token(), b[i].token());
+    EXPECT_EQ(a[i].modes, b[i].modes);
+    EXPECT_EQ(a[i].probabilities, b[i].probabilities);
+  }
+}
+
 TEST_F(EvalCli, EvaluateEqualsComputeMetrics) {
   const auto metrics = dir_ / "METRICS.json";
   for (const char* model : {"constant_velocity_heading", "physics_oracle"}) {

@@ -44,6 +44,7 @@ TEST(ExperimentConfig, MinimalHasTheDocumentedDefaults) {
   EXPECT_EQ(c.sets.fixed_epsilons_m, (std::vector<double>{2, 4, 8}));
   EXPECT_EQ(c.evaluation.hit_k_max, 15);
   EXPECT_EQ(c.evaluation.top_modes, 25);
+  EXPECT_FALSE(c.evaluation.on_road_first);  // the paper's protocol
   ASSERT_EQ(c.models.size(), 1u);
   EXPECT_FALSE(c.models[0].learned());
   EXPECT_EQ(c.models[0].display_name(), "cv");
@@ -107,6 +108,7 @@ TEST(ExperimentConfig, ErrorsNameTheFileAndTheField) {
       {R"({"sets": {"fixed_sizes": [0]}})", "sets.fixed_sizes[0]"},
       {R"({"evaluation": {"top_modes": 30}})", "evaluation.top_modes: 30 must be <= 25"},
       {R"({"evaluation": {"hit_k_max": 20, "top_modes": 10}})", "evaluation.hit_k_max: 20 must be <= top_modes"},
+      {R"({"evaluation": {"on_road_first": true, "off_road": false}})", "evaluation.on_road_first: needs \"off_road\": true"},
       {R"({"evaluation": {"example_models": ["nope"]}})", "evaluation.example_models: 'nope'"},
       {R"({"evaluation": {"max_samples": -3}})", "evaluation.max_samples: -3 must be >= 0"},
       {R"({"name": "../up"})", "name: '../up' cannot be a file name"},
@@ -304,6 +306,7 @@ TEST(ExperimentConfig, ShippedConfigsParse) {
   }
   EXPECT_TRUE(pretrain->seeds.empty());
   EXPECT_TRUE(mini.find_model("covernet_fixed_eps8")->seeds.empty());
+  EXPECT_TRUE(mini.evaluation.on_road_first);  // measured there (README); the paper's config keeps its protocol
   const ExperimentConfig paper_splits =
       load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/nuscenes-paper.json");
   EXPECT_EQ(paper_splits.data.train_split, "train");
@@ -314,6 +317,7 @@ TEST(ExperimentConfig, ShippedConfigsParse) {
   EXPECT_EQ(paper.training.model.backbone, config::Backbone::kResNet50);
   EXPECT_DOUBLE_EQ(paper.training.lr, 1e-4);
   EXPECT_EQ(paper.training.batch_size, 64);
+  EXPECT_FALSE(paper.evaluation.on_road_first);
   // Every learned model's training config is typed and complete when the config loads.
   const ModelEntry* mtp = paper.find_model("mtp_16");
   ASSERT_NE(mtp, nullptr);

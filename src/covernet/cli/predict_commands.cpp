@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -16,6 +17,7 @@
 #include "covernet/data/nuscenes/predict_helper.hpp"
 #include "covernet/data/nuscenes/split.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/eval/on_road_first.hpp"
 #include "covernet/eval/run_predictor.hpp"
 #include "covernet/predict/physics.hpp"
 #include "covernet/predict/submission.hpp"
@@ -34,6 +36,7 @@ struct PredictArgs {
   std::string dataroot, version = "v1.0-mini", split, model, out;
   std::string device = "auto";  // learned models: where the model runs
   int top = 25;                 // learned models: modes kept per prediction
+  bool on_road_first = false;   // condition the modes on the drivable area (eval/on_road_first.hpp)
   bool quiet = false;
 };
 
@@ -70,8 +73,18 @@ int run_predict(const PredictArgs& a) {
   if (!learned) predictor = predict::make_physics_predictor(a.model);
   const ns::Tables tables = load_tables(a.dataroot, a.version, a.quiet);
 #ifdef COVERNET_CLI_TRAIN
-  if (learned) predictor = train::load_predictor(a.model, tables, a.top, a.device);
+  // With --on-road-first every mode reaches the drivable-area test; --top is kept after it.
+  if (learned) {
+    predictor = train::load_predictor(a.model, tables, a.on_road_first ? std::numeric_limits<int>::max() : a.top,
+                                      a.device);
+  }
 #endif
+  eval::DrivableAreaCache areas(a.dataroot, "leave out --on-road-first");
+  if (a.on_road_first) {
+    eval::OnRoadFirstOptions on_road;
+    on_road.keep = static_cast<std::size_t>(a.top);
+    predictor = eval::make_on_road_first_predictor(std::move(predictor), areas.lookup(), on_road);
+  }
   const ns::PredictHelper helper(tables);
   const ns::PredictionSplit split = ns::load_prediction_split(a.dataroot, a.split);
   // Every agent of the split (the challenge's splits hold only agents with a full future).
@@ -88,6 +101,7 @@ int run_predict(const PredictArgs& a) {
                  {"model", a.model},
                  {"split", a.split},
                  {"n", predictions.size()},
+                 {"on_road_first", a.on_road_first},
                  {"out", a.out},
                  {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}});
   return 0;
@@ -143,6 +157,9 @@ void add_predict_commands(CLI::App& app, Action& action) {
                   "constant_velocity_heading | physics_oracle | a learned checkpoint (RUN_DIR/best.pt)")
         ->required();
     c->add_option("--top", args->top, "Learned models: the most probable modes kept (<= 25)")->capture_default_str();
+    c->add_flag("--on-road-first", args->on_road_first,
+                "Condition the modes on the map's drivable area: off-road modes get probability 0 and rank last "
+                "(needs maps/expansion; not in the paper)");
     c->add_option("--device", args->device, "Learned models: auto | cpu | cuda | cuda:N (auto: CUDA when available)")
         ->capture_default_str();
     c->add_option("--out", args->out, "Output submission JSON")->required();

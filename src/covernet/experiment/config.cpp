@@ -171,6 +171,10 @@ EvaluationConfig parse_evaluation(ObjectReader& r) {
     r.fail("hit_k_max", std::to_string(e.hit_k_max) + " must be <= top_modes (" + std::to_string(e.top_modes) + ")");
   }
   r.boolean("off_road", e.off_road);
+  r.boolean("on_road_first", e.on_road_first);
+  if (e.on_road_first && !e.off_road) {
+    r.fail("on_road_first", "needs \"off_road\": true (it tests the modes on the map's drivable area)");
+  }
   r.integer("examples", e.examples, 0);
   if (e.examples > 8) r.fail("examples", std::to_string(e.examples) + " must be <= 8");
   r.strings("example_models", e.example_models);
@@ -559,8 +563,10 @@ json to_json(const ModelEntry& m) {
 }
 
 json to_json(const EvaluationConfig& e) {
-  return {{"max_samples", e.max_samples}, {"hit_k_max", e.hit_k_max}, {"hit_distance_m", e.hit_distance_m},
-          {"top_modes", e.top_modes},     {"off_road", e.off_road}};
+  json j = {{"max_samples", e.max_samples}, {"hit_k_max", e.hit_k_max}, {"hit_distance_m", e.hit_distance_m},
+            {"top_modes", e.top_modes},     {"off_road", e.off_road}};
+  if (e.on_road_first) j["on_road_first"] = true;  // absent when off: earlier runs' stages stay valid
+  return j;
 }
 
 json to_json(const SpeedSetsConfig& s) {

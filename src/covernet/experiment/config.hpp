@@ -135,6 +135,10 @@ struct EvaluationConfig {
   double hit_distance_m = 2.0;
   int top_modes = 25;           // modes kept per prediction (the challenge's limit)
   bool off_road = true;         // OffRoadRate (needs the map expansion)
+  // Every model's modes conditioned on the drivable area before the top_modes are kept
+  // (eval/on_road_first.hpp: off-road modes get probability 0). Beyond the paper; needs
+  // off_road. Off by default: the paper's protocol.
+  bool on_road_first = false;
   int examples = 3;             // Fig. 4: example agents (rows)
   std::vector<std::string> example_models;  // Fig. 4 columns (default: up to 4 models)
 };

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -20,6 +21,7 @@
 #include "covernet/data/nuscenes/tables.hpp"
 #include "covernet/data/nuscenes/split_samples.hpp"
 #include "covernet/eval/bootstrap.hpp"
+#include "covernet/eval/on_road_first.hpp"
 #include "covernet/eval/run_predictor.hpp"
 #include "covernet/experiment/learned.hpp"
 #include "covernet/experiment/report.hpp"
@@ -824,11 +826,14 @@ void Experiment::stage_train(const ModelEntry& m, const Run& run) {
   }, /*collective=*/true);
 }
 
+// With evaluation.on_road_first a learned model returns all of its modes, so that the
+// drivable area chooses among the whole set, not only among the network's top_modes.
 std::unique_ptr<predict::Predictor> Experiment::predictor_of(const ModelEntry& m, const Run& run) {
   if (!m.learned()) return predict::make_physics_predictor(std::string(config::name(m.kind)));
   const auto& t = runner_.results().at("train/" + m.name + run_suffix(run));
-  return load_learned_predictor(run_dir() / t.outcome.summary.at("checkpoint").get<std::string>(), tables(),
-                                config_.evaluation.top_modes, m.training.device);
+  const int top = config_.evaluation.on_road_first ? std::numeric_limits<int>::max() : config_.evaluation.top_modes;
+  return load_learned_predictor(run_dir() / t.outcome.summary.at("checkpoint").get<std::string>(), tables(), top,
+                                m.training.device);
 }
 
 void Experiment::stage_eval(const ModelEntry& m, const Run& run) {
@@ -838,7 +843,13 @@ void Experiment::stage_eval(const ModelEntry& m, const Run& run) {
   const std::string dir = "models/" + m.name + run_suffix(run);
   runner_.run(stage, inputs, "", [&](bool) {
     fs::create_directories(run_dir() / dir);
-    const std::unique_ptr<predict::Predictor> predictor = predictor_of(m, run);
+    eval::DrivableAreaCache areas(data_.dataroot, "set evaluation.off_road to false");
+    std::unique_ptr<predict::Predictor> predictor = predictor_of(m, run);
+    if (ev.on_road_first) {
+      eval::OnRoadFirstOptions on_road;
+      on_road.keep = static_cast<std::size_t>(ev.top_modes);
+      predictor = eval::make_on_road_first_predictor(std::move(predictor), areas.lookup(), on_road);
+    }
     const auto tokens =
         even_spread(ns::load_prediction_split(data_.dataroot, data_.val_split, config_.data.splits).tokens,
                     ev.max_samples);
@@ -858,7 +869,6 @@ void Experiment::stage_eval(const ModelEntry& m, const Run& run) {
     so.evaluation.paper_hit_distance_m = ev.hit_distance_m;
     so.hit_k_max = static_cast<std::size_t>(ev.hit_k_max);
     so.where = stage;
-    eval::DrivableAreaCache areas(data_.dataroot, "set evaluation.off_road to false");
     const eval::PredictorScore score =
         eval::score_predictor(*predictor, agents.samples, so, ev.off_road ? areas.lookup() : nullptr);
     predict::write_submission(run_dir() / dir / "predictions.json", score.predictions);

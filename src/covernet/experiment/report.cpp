@@ -353,6 +353,13 @@ std::string selection_sentence(const DataConfig& d) {
   return text;
 }
 
+// How the modes were ranked when not as the paper ranks them: "" or a sentence.
+std::string decoding_sentence(const EvaluationConfig& e) {
+  if (!e.on_road_first) return "";
+  return " Every model's modes were conditioned on the drivable area before the top " + std::to_string(e.top_modes) +
+         " were kept (evaluation.on_road_first: a mode that leaves it gets probability 0; not in the paper).";
+}
+
 json split_roles_json(const DataConfig& d) {
   return {{"train", d.train_split},
           {"select", d.select_split},
@@ -525,7 +532,8 @@ std::vector<std::string> write_report(const ReportInput& in) {
      << "minADE_k over the k most probable modes, FDE of the most probable mode, HitRate_{5," << format_number(d)
      << "m} (some top-5 mode within " << format_number(d) << " m at every point), plus the devkit's MissRateTopK_2 at "
      << "k = 5 and OffRoadRate. [a, b]: the 95 % bootstrap interval over agents of the mean; "
-     << "a ± s: the mean and standard deviation over training seeds (training.seeds).\n\n"
+     << "a ± s: the mean and standard deviation over training seeds (training.seeds)."
+     << decoding_sentence(config.evaluation) << "\n\n"
      << table << "\n";
   for (const auto& [model, why] : in.pending) md << "- " << model << ": " << why << "\n";
   md << "\n## Trajectory sets\n\n" << sets_table << "\n## Figures\n\n";
@@ -548,7 +556,7 @@ std::vector<std::string> write_report(const ReportInput& in) {
   const json results = {{"name", config.name}, {"config", config.source}, {"splits", split_roles_json(config.data)},
                         {"columns", columns},  {"rows", in.rows},         {"pending", pending},
                         {"sets", in.sets},     {"curve", in.curve},       {"data", in.data},
-                        {"figures", figs}};
+                        {"figures", figs},     {"evaluation", to_json(config.evaluation)}};
   io::write_text_atomic(in.run_dir / "results.json", results.dump(2) + "\n");
   written.push_back("results.json");
 
@@ -564,7 +572,8 @@ std::vector<std::string> write_report(const ReportInput& in) {
        << "</code>, evaluation on the <b>" << html_escape(config.data.val_split) << "</b> split of the "
        << html_escape(std::string(covernet::config::name(config.data.source))) << " data; "
        << html_escape(selection_sentence(config.data)) << ". Table 1 columns of the paper plus the devkit's MissRate and "
-       << "OffRoadRate. Also as <a href=\"results.md\">results.md</a> and <a href=\"results.json\">results.json</a>.</p>\n";
+       << "OffRoadRate." << html_escape(decoding_sentence(config.evaluation))
+       << " Also as <a href=\"results.md\">results.md</a> and <a href=\"results.json\">results.json</a>.</p>\n";
   html << "<h2>Table 1</h2>\n<table><tr>";
   for (const Column& c : table_columns(d)) html << "<th>" << html_escape(c.title) << "</th>";
   html << "</tr>\n";
