@@ -9,9 +9,14 @@
 
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
+#include "covernet/data/nuscenes/predict_helper.hpp"
+#include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/eval/off_road.hpp"
+#include "covernet/eval/run_predictor.hpp"
 #include "covernet/experiment/report.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/io/npy.hpp"
+#include "covernet/predict/prediction.hpp"
 #include "covernet/predict/submission.hpp"
 #include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
@@ -193,6 +198,51 @@ TEST_F(ExperimentRun, AChangedEvaluationRerunsOnlyEvaluationAndReport) {
   for (const auto& m : tiny().models) expected_ran.insert("eval/" + m.name);
   EXPECT_EQ(stages_that(summary, "ran"), expected_ran);
   EXPECT_EQ(summary.at("rows")[0].at("n"), 20);
+  fs::remove_all(d);
+}
+
+// evaluation.on_road_first reruns only the evaluations, says so in the report, and every
+// submitted prediction then ranks its on-road modes before its off-road ones, checked here
+// mode by mode on the world's own drivable area; a model with one mode keeps it as it was.
+TEST_F(ExperimentRun, OnRoadFirstRanksEveryModelsOnRoadModesFirst) {
+  const fs::path d = testing::temp_dir("experiment_on_road");
+  fs::copy(*dir_, d, fs::copy_options::recursive);
+  json j = testing::tiny_experiment_config(built_with_training());
+  j["evaluation"]["on_road_first"] = true;
+  const json summary = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
+  std::set<std::string> expected_ran = {"report"};
+  for (const auto& m : tiny().models) expected_ran.insert("eval/" + m.name);
+  EXPECT_EQ(stages_that(summary, "ran"), expected_ran);
+  EXPECT_NE(io::read_file(d / "results.md").find("conditioned on the drivable area"), std::string::npos);
+  const json results = json::parse(io::read_file(d / "results.json"));
+  EXPECT_EQ(results.at("evaluation").at("on_road_first"), true);
+  eval::DrivableAreaCache areas(d / "data/world", "");
+  const data::nuscenes::Tables tables = data::nuscenes::Tables::load(d / "data/world", "v1.0-synth");
+  const data::nuscenes::PredictHelper helper(tables);
+  const auto map_of = [&](const std::string& token) { return helper.agent_sample(token).map_name; };
+  for (const json& row : results.at("rows")) {
+    const std::string file = row.at("predictions").get<std::string>();
+    const auto ours = predict::read_submission(d / file), before = predict::read_submission(*dir_ / file);
+    ASSERT_EQ(ours.size(), before.size());
+    std::size_t on_road_now = 0, on_road_before = 0;
+    for (std::size_t i = 0; i < ours.size(); ++i) {
+      const eval::DrivableArea& area = *areas.get(map_of(ours[i].token()));
+      bool seen_off_road = false;
+      for (std::size_t k : predict::modes_by_probability(ours[i].probabilities)) {
+        const bool off = eval::mode_off_road(ours[i].modes[k], area);
+        EXPECT_FALSE(seen_off_road && !off) << row.at("model") << " " << ours[i].token() << ": an on-road mode ranks "
+                                            << "after an off-road one";
+        seen_off_road |= off;
+        on_road_now += off ? 0 : 1;
+      }
+      for (const auto& mode : before[i].modes) on_road_before += eval::mode_off_road(mode, area) ? 0 : 1;
+      if (row.at("modes") == 1) {
+        EXPECT_EQ(ours[i].modes, before[i].modes) << row.at("model");
+      }
+    }
+    // The whole set is searched: at least as many of the kept modes are on the road.
+    EXPECT_GE(on_road_now, on_road_before) << row.at("model");
+  }
   fs::remove_all(d);
 }
 
