@@ -30,6 +30,31 @@ find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(Threads REQUIRED)
 
+# cairo draws the pictures (viz/: plots, trajectory sets, the report's figures, the built-in
+# world's overviews). AUTO: when pkg-config finds it; ON: required; OFF: left out, as on a
+# GPU machine without Debian's packages. Without it viz::pictures_available() is false,
+# the experiment writes its report without figures and the picture commands say why;
+# everything else (training included) builds and runs the same.
+set(COVERNET_WITH_CAIRO AUTO CACHE STRING "Draw pictures with cairo: AUTO, ON or OFF")
+set_property(CACHE COVERNET_WITH_CAIRO PROPERTY STRINGS AUTO ON OFF)
+set(COVERNET_CAIRO_TARGET "")
+if(NOT COVERNET_WITH_CAIRO STREQUAL "OFF")
+  find_package(PkgConfig QUIET)
+  if(PKG_CONFIG_FOUND)
+    pkg_check_modules(CAIRO QUIET IMPORTED_TARGET GLOBAL cairo)
+  endif()
+  if(CAIRO_FOUND)
+    set(COVERNET_CAIRO_TARGET PkgConfig::CAIRO)
+  elseif(COVERNET_WITH_CAIRO STREQUAL "ON")
+    message(FATAL_ERROR "COVERNET_WITH_CAIRO=ON, but pkg-config does not find cairo (Debian: libcairo2-dev)")
+  endif()
+endif()
+if(COVERNET_CAIRO_TARGET)
+  message(STATUS "covernet: cairo ${CAIRO_VERSION} found: pictures are drawn")
+else()
+  message(STATUS "covernet: without cairo (COVERNET_WITH_CAIRO=${COVERNET_WITH_CAIRO}): no pictures")
+endif()
+
 # The project root is the include root: #include "covernet/<module>/<file>.hpp".
 set(COVERNET_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/src)
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../support/test_paths.hpp"
+#include "covernet/viz/canvas.hpp"
 #include "run_cli.hpp"
 
 namespace covernet {
@@ -19,7 +20,16 @@ using testing::run_cli;
 TEST(SynthCli, WritesADatarootAndSummarises) {
   const fs::path dir = covernet::testing::temp_dir("cli_synth");
   const std::string out = (dir / "root").string(), png = (dir / "overview.png").string();
-  const auto r = run_cli("synth --out " + out + " --scenes 3 --seed 5 --png " + png + " --quiet", dir.string());
+  // The overview is a picture: a build without cairo refuses it, naming the flag.
+  const bool pictures = viz::pictures_available();
+  if (!pictures) {
+    const auto refused = run_cli("synth --out " + out + " --scenes 3 --seed 5 --png " + png + " --quiet", dir.string());
+    EXPECT_NE(refused.exit_code, 0);
+    EXPECT_NE(refused.err.find("--png: this build of covernet has no cairo"), std::string::npos) << refused.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  const auto r = run_cli("synth --out " + out + " --scenes 3 --seed 5" + (pictures ? " --png " + png : "") + " --quiet",
+                         dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json s = json::parse(r.last_line());
   EXPECT_EQ(s["scenes"], 3);
@@ -32,8 +42,10 @@ TEST(SynthCli, WritesADatarootAndSummarises) {
   EXPECT_TRUE(s["seconds"].is_number());
   EXPECT_TRUE(fs::exists(fs::path(out) / "v1.0-synth" / "sample_annotation.json"));
   EXPECT_TRUE(fs::exists(fs::path(out) / "maps" / "prediction" / "splits.json"));
-  ASSERT_TRUE(fs::exists(png));
-  EXPECT_GT(fs::file_size(png), 10000u);
+  if (pictures) {
+    ASSERT_TRUE(fs::exists(png));
+    EXPECT_GT(fs::file_size(png), 10000u);
+  }
 
   // Same seed again, other version name: identical annotations; other seed: different.
   const std::string again = (dir / "again").string(), other = (dir / "other").string();

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../support/test_paths.hpp"
+#include "covernet/viz/canvas.hpp"
 #include "covernet/io/npy.hpp"
 #include "covernet/trajset/candidate_sampler.hpp"
 #include "covernet/trajset/coverage.hpp"
@@ -236,6 +237,10 @@ TEST_F(DynamicCli, DynamicHybridExpand) {
   EXPECT_EQ(testing::slurp(path("hyb.json")), testing::slurp(path("hyb2.json")));
 
   const auto p = run("trajset plot --set " + path("hyb.json") + " --speed 7.5 --out " + path("hyb.png"));
+  if (!viz::pictures_available()) {  // a build without cairo refuses and says why
+    expect_failure(p, "no cairo");
+    return;
+  }
   ASSERT_EQ(p.exit_code, 0) << p.err;
   const PngHeader png = png_header(path("hyb.png"));
   ASSERT_TRUE(png.signature);
@@ -255,7 +260,10 @@ TEST_F(DynamicCli, GeneralizationMeasuresEveryFamilyOnHeldOutFutures) {
   io::write_npy(dir_ / "ts.npy", {300, 3}, other.states);
   const std::string args = " --train " + path("f.npy") + " --states " + path("s.npy") + " --test " + path("t.npy") +
                            " --test-states " + path("ts.npy") + " --epsilons 2,4 --at 1,2,4" + kGrid;
-  const auto g = run("trajset generalization" + args + " --out " + path("gen.json") + " --png " + path("gen.png"));
+  const bool pictures = viz::pictures_available();
+  if (!pictures) expect_failure(run("trajset generalization" + args + " --out " + path("gen.json") + " --png " +
+                                    path("gen.png")), "--png: this build of covernet has no cairo");
+  const auto g = run("trajset generalization" + args + " --out " + path("gen.json") + (pictures ? " --png " + path("gen.png") : ""));
   ASSERT_EQ(g.exit_code, 0) << g.err;
   const json r = json::parse(g.last_line());
   EXPECT_EQ(r, json::parse(testing::slurp(path("gen.json"))));
@@ -272,6 +280,7 @@ TEST_F(DynamicCli, GeneralizationMeasuresEveryFamilyOnHeldOutFutures) {
   EXPECT_EQ(fixed2.at("elements_per_agent"), trajset::read_trajectory_set(path("fx.npy")).size());
   EXPECT_EQ(fixed2.at("held_out_coverage").at("2"), cov.at("covered")[1]);
   for (const char* d : {"1", "2", "4"}) {
+    if (!pictures) break;
     const PngHeader png = png_header(path(std::string("gen_at") + d + "m.png"));
     ASSERT_TRUE(png.signature) << d;
     EXPECT_EQ(png.width, 800u);
@@ -311,8 +320,10 @@ TEST_F(DynamicCli, SpeedConditionedSetBuildsCoversAndExpandsPerBin) {
   ASSERT_EQ(e.exit_code, 0) << e.err;
   EXPECT_EQ(json::parse(e.last_line()).at("bin"), set.bin_index(9.0));
   EXPECT_EQ(trajset::read_trajectory_set(path("at9.npy")).values(), set.materialise(9.0).values());
-  ASSERT_EQ(run("trajset plot --set " + path("speed.json") + " --speed 2 --out " + path("speed.png")).exit_code, 0);
-  EXPECT_TRUE(png_header(path("speed.png")).signature);
+  if (viz::pictures_available()) {
+    ASSERT_EQ(run("trajset plot --set " + path("speed.json") + " --speed 2 --out " + path("speed.png")).exit_code, 0);
+    EXPECT_TRUE(png_header(path("speed.png")).signature);
+  }
   // Augmented: twice the candidates with --mirror, coverage still of the recorded ones.
   const auto m = run("trajset speed" + inputs() + " --epsilon 2 --edges 4,8 --mirror" + kGrid + " --out " +
                      path("speed_m.json"));
@@ -340,8 +351,9 @@ TEST_F(DynamicCli, SpeedConditionedSetBuildsCoversAndExpandsPerBin) {
 }
 
 TEST_F(DynamicCli, CurveWithStatesAddsHybridAndWritesAPlot) {
+  const bool pictures = viz::pictures_available();
   const auto c = run("trajset curve" + inputs() + " --epsilons 2,4" + kGrid + " --out " + path("curve.json") +
-                     " --png " + path("curve.png"));
+                     (pictures ? " --png " + path("curve.png") : ""));
   ASSERT_EQ(c.exit_code, 0) << c.err;
   const json curve = json::parse(c.last_line());
   EXPECT_EQ(curve, json::parse(testing::slurp(path("curve.json"))));
@@ -359,6 +371,12 @@ TEST_F(DynamicCli, CurveWithStatesAddsHybridAndWritesAPlot) {
   EXPECT_EQ(json::parse(f.last_line()).at("fixed"), curve.at("fixed"));
   EXPECT_FALSE(json::parse(f.last_line()).contains("hybrid"));
 
+  if (!pictures) {  // the plot is refused before any work, naming the flag
+    expect_failure(run("trajset curve --candidates " + path("f.npy") + " --epsilons 2 --png " + path("curve.png")),
+                   "--png: this build of covernet has no cairo");
+    EXPECT_FALSE(std::filesystem::exists(path("curve.png")));
+    return;
+  }
   const PngHeader png = png_header(path("curve.png"));
   ASSERT_TRUE(png.signature);
   EXPECT_EQ(png.width, 800u);

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "../support/test_paths.hpp"
+#include "covernet/viz/canvas.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/data/nuscenes/predict_helper.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
@@ -75,6 +76,11 @@ TEST_F(ExperimentRun, WritesEveryReportFileWithOneFiniteRowPerModel) {
                         "figures/set_fixed_eps8.png", "figures/set_fixed_k8.png", "figures/set_dynamic_eps4_8mps.png",
                         "figures/set_hybrid_eps4_8mps.png", "sets/curve.json", "sets/fixed_eps4.npy",
                         "sets/dynamic_eps4.json", "sets/hybrid_eps4.json"}) {
+    // A build without cairo draws no figures (viz::pictures_available); the rest is the same.
+    if (std::string(f).starts_with("figures/") && !viz::pictures_available()) {
+      EXPECT_FALSE(fs::exists(d / f)) << f;
+      continue;
+    }
     EXPECT_TRUE(fs::exists(d / f)) << f;
     if (std::string(f).ends_with(".png")) {
       // A PNG signature, not an empty placeholder.

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "../support/pictures.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/raster/png.hpp"
@@ -111,6 +112,7 @@ std::vector<std::string> models_of(const std::vector<const json*>& rows) {
 json row_of(const std::string& model, const std::string& kind) { return {{"model", model}, {"kind", kind}}; }
 
 TEST(ReportSets, HeldOutFigurePlotsEveryKindThatHasCoverage) {
+  COVERNET_SKIP_WITHOUT_PICTURES();
   // Two fixed sets, a hybrid and a speed-conditioned one (its x is the per-agent mean, not
   // its largest bin); the plot's pixels are viz's business (tests/viz). A set without
   // coverage is left out, and with none left there is no figure.
@@ -206,7 +208,39 @@ class WriteReport : public ::testing::Test {
   ReportInput in_;
 };
 
-TEST_F(WriteReport, WritesTheFilesItLists) {
+// Every test of this fixture but the next two looks at figures.
+class WriteReportFigures : public WriteReport {
+ protected:
+  void SetUp() override {
+    WriteReport::SetUp();
+    COVERNET_SKIP_WITHOUT_PICTURES();
+  }
+};
+
+// A build without cairo writes the same tables, no figures, and says why where the figures
+// would be (in a build with cairo the figures are there and the sentence is not).
+TEST_F(WriteReport, WithoutCairoTheTablesStayAndTheFiguresAreExplained) {
+  const std::vector<std::string> written = write_report(in_);
+  const std::string md = io::read_file(dir_ / "results.md");
+  const std::string html = io::read_file(dir_ / "index.html");
+  const json r = json::parse(io::read_file(dir_ / "results.json"));
+  EXPECT_NE(md.find(std::string(kHeader) + kSeparator + kCvLine + kOracleLine), std::string::npos) << md;
+  EXPECT_EQ(r.at("rows").size(), 2u);
+  const bool explained = md.find("No figures: this build of covernet has no cairo") != std::string::npos;
+  if (viz::pictures_available()) {
+    EXPECT_FALSE(explained) << md;
+    EXPECT_FALSE(r.at("figures").empty());
+  } else {
+    EXPECT_TRUE(explained) << md;
+    EXPECT_NE(html.find("No figures: this build of covernet has no cairo"), std::string::npos) << html;
+    EXPECT_TRUE(r.at("figures").empty());
+    EXPECT_FALSE(fs::exists(dir_ / "figures"));
+    EXPECT_EQ(std::set<std::string>(written.begin(), written.end()),
+              (std::set<std::string>{"results.md", "results.json", "index.html"}));
+  }
+}
+
+TEST_F(WriteReportFigures, WritesTheFilesItLists) {
   const std::vector<std::string> written = write_report(in_);
   const std::set<std::string> expected = {"figures/coverage_curve.png",    "figures/sets_heldout_2m.png",
                                           "figures/sets_heldout_4m.png",   "figures/hit_rate_vs_k.png",
@@ -219,7 +253,7 @@ TEST_F(WriteReport, WritesTheFilesItLists) {
   EXPECT_FALSE(fs::exists(dir_ / "figures/examples.png"));
 }
 
-TEST_F(WriteReport, FiguresHaveTheirSizes) {
+TEST_F(WriteReportFigures, FiguresHaveTheirSizes) {
   write_report(in_);
   auto size_of = [&](const char* f) {
     const raster::Image im = raster::read_png(dir_ / f);
@@ -232,7 +266,7 @@ TEST_F(WriteReport, FiguresHaveTheirSizes) {
   EXPECT_EQ(size_of("figures/set_fixed_eps4.png"), (std::pair{420, 480}));
 }
 
-TEST_F(WriteReport, ResultsJsonHoldsTheInputsAndTheFigures) {
+TEST_F(WriteReportFigures, ResultsJsonHoldsTheInputsAndTheFigures) {
   write_report(in_);
   const json r = json::parse(io::read_file(dir_ / "results.json"));
   EXPECT_EQ(r.at("name"), "tiny <&>");
@@ -254,7 +288,7 @@ TEST_F(WriteReport, ResultsJsonHoldsTheInputsAndTheFigures) {
                                              "figures/set_fixed_eps4.png"}));
 }
 
-TEST_F(WriteReport, ResultsMarkdownHasTheTablesThePendingListAndTheFigures) {
+TEST_F(WriteReportFigures, ResultsMarkdownHasTheTablesThePendingListAndTheFigures) {
   write_report(in_);
   const std::string md = io::read_file(dir_ / "results.md");
   EXPECT_EQ(md.rfind("# tiny <&>: results\n", 0), 0u) << md;
@@ -274,7 +308,7 @@ TEST_F(WriteReport, ResultsMarkdownHasTheTablesThePendingListAndTheFigures) {
       << md;
 }
 
-TEST_F(WriteReport, IndexHtmlEscapesAndLinksRelatively) {
+TEST_F(WriteReportFigures, IndexHtmlEscapesAndLinksRelatively) {
   write_report(in_);
   const std::string html = io::read_file(dir_ / "index.html");
   EXPECT_NE(html.find("<title>tiny &lt;&amp;&gt; results</title>"), std::string::npos);

@@ -1,3 +1,3 @@
 covernet_test(viz
   SOURCES canvas_test.cpp plot_test.cpp trajset_picture_test.cpp
-  DEPS covernet::viz)
+  DEPS covernet::viz covernet::raster)

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "../support/pictures.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 #include "png_check.hpp"
@@ -45,6 +46,7 @@ TEST(Ticks, NiceValuesAndLabels) {
 }
 
 TEST(Canvas, DrawsWhereAskedAndSavesAReadablePng) {
+  COVERNET_SKIP_WITHOUT_PICTURES();
   Canvas canvas(120, 80);
   EXPECT_EQ(canvas.pixel(5, 5).r, 1.0);  // white background
   canvas.rectangle({10, 10}, 20, 20, colors::kBlue);
@@ -70,6 +72,36 @@ TEST(Canvas, DrawsWhereAskedAndSavesAReadablePng) {
   }
   EXPECT_THROW(canvas.save_png(dir / "no" / "such" / "c.png"), InputError);
   fs::remove_all(dir);
+}
+
+TEST(Canvas, FillsAPolygonByItsCentres) {
+  COVERNET_SKIP_WITHOUT_PICTURES();
+  Canvas canvas(40, 40);
+  // A right triangle with legs of 30 px along the top and left edges from (5, 5).
+  const Point triangle[3] = {{5, 5}, {35, 5}, {5, 35}};
+  canvas.polygon(triangle, colors::kBlue);
+  EXPECT_NEAR(canvas.pixel(10, 10).b, colors::kBlue.b, 0.01);  // well inside
+  EXPECT_NEAR(canvas.pixel(10, 10).r, colors::kBlue.r, 0.01);
+  EXPECT_EQ(canvas.pixel(30, 30).r, 1.0);  // beyond the hypotenuse x + y = 40: white
+  EXPECT_EQ(canvas.pixel(2, 2).r, 1.0);    // outside the legs
+  const Point two[2] = {{0, 0}, {39, 39}};
+  canvas.polygon(two, colors::kRed);  // fewer than 3 points: nothing
+  EXPECT_EQ(canvas.pixel(20, 20).r, 1.0);
+}
+
+// What a build without cairo does instead of drawing, and that a build with it draws.
+TEST(Canvas, WithoutCairoRefusesAndSaysWhy) {
+  if (pictures_available()) {
+    EXPECT_EQ(Canvas(4, 3).width(), 4);
+    return;
+  }
+  try {
+    Canvas canvas(4, 3);
+    FAIL() << "a build without cairo made a Canvas";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no cairo"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("libcairo2-dev"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Canvas, RefusesSillySizes) {

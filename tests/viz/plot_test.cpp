@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "../support/pictures.hpp"
 #include "../support/test_paths.hpp"
 #include "png_check.hpp"
 
@@ -14,6 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(LinePlot, WritesAPngWithAxesSeriesAndLegend) {
+  COVERNET_SKIP_WITHOUT_PICTURES();
   const std::vector<LineSeries> series = {
       {"fixed", {1, 2, 3, 4, 5, 8}, {2900, 1200, 640, 400, 270, 110}, std::nullopt, true, false},
       {"hybrid", {1, 2, 3, 4, 5, 8}, {2500, 900, 420, 260, 170, 70}, std::nullopt, true, false}};

@@ -1,13 +1,15 @@
 #pragma once
-// Reads a PNG back with cairo and summarises it, for tests that pictures are real:
-// size, number of distinct colours, fraction of pixels that differ from the background.
-
-#include <cairo.h>
+// Reads a PNG back and summarises it, for tests that pictures are real: size, number of
+// distinct colours, fraction of pixels that differ from the background. Read with
+// raster::read_png (covernet's decoder, as RGB; alpha dropped), not with cairo, so that
+// the check is not the writer reading itself back.
 
 #include <cstdint>
-#include <cstring>
 #include <set>
 #include <string>
+
+#include "covernet/core/error.hpp"
+#include "covernet/raster/png.hpp"
 
 namespace covernet::viz::testing {
 
@@ -20,31 +22,30 @@ struct PngSummary {
 
 inline PngSummary read_png_summary(const std::string& path) {
   PngSummary s;
-  cairo_surface_t* surface = cairo_image_surface_create_from_png(path.c_str());
-  if (cairo_surface_status(surface) != CAIRO_STATUS_SUCCESS) {
-    cairo_surface_destroy(surface);
+  raster::Image image;
+  try {
+    image = raster::read_png(path);
+  } catch (const InputError&) {
     return s;
   }
   s.decoded = true;
-  s.width = cairo_image_surface_get_width(surface);
-  s.height = cairo_image_surface_get_height(surface);
-  const int stride = cairo_image_surface_get_stride(surface);
-  const unsigned char* data = cairo_image_surface_get_data(surface);
+  s.width = image.cols;
+  s.height = image.rows;
+  auto pixel = [&](std::size_t i) {
+    const std::uint8_t* p = image.rgb.data() + 3 * i;
+    return static_cast<std::uint32_t>(p[0]) << 16 | static_cast<std::uint32_t>(p[1]) << 8 | p[2];
+  };
   std::set<std::uint32_t> colors;
-  std::uint32_t background;
-  std::memcpy(&background, data, 4);
+  const std::uint32_t background = pixel(0);
   std::size_t different = 0;
-  for (int y = 0; y < s.height; ++y) {
-    for (int x = 0; x < s.width; ++x) {
-      std::uint32_t v;
-      std::memcpy(&v, data + y * stride + 4 * x, 4);
-      colors.insert(v);
-      different += v != background;
-    }
+  const std::size_t n = static_cast<std::size_t>(s.width) * static_cast<std::size_t>(s.height);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t v = pixel(i);
+    colors.insert(v);
+    different += v != background;
   }
   s.distinct_colors = colors.size();
-  s.non_background_fraction = static_cast<double>(different) / (static_cast<double>(s.width) * s.height);
-  cairo_surface_destroy(surface);
+  s.non_background_fraction = static_cast<double>(different) / static_cast<double>(n);
   return s;
 }
 

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "../support/pictures.hpp"
 #include "../support/test_paths.hpp"
 #include "png_check.hpp"
 
@@ -13,6 +14,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(TrajectoryPicture, DrawsASetInTheAgentFrame) {
+  COVERNET_SKIP_WITHOUT_PICTURES();
   // Three trajectories of 2 points: straight ahead, left, right.
   const trajset::TrajectorySet set(3, 2, {0, 5, 0, 10, -2, 5, -5, 9, 2, 5, 5, 9});
   TrajectoryPictureOptions options;

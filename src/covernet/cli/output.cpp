@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "covernet/core/error.hpp"
+#include "covernet/viz/canvas.hpp"
 
 namespace covernet::cli {
 
@@ -19,6 +20,12 @@ void check_output_path(const std::filesystem::path& path, const std::string& fla
   if (std::filesystem::is_directory(path)) {
     throw InputError(located(path.string(), flag + ": is a folder, expected a file name"));
   }
+}
+
+void check_pictures_available(const std::string& flag) {
+  if (viz::pictures_available()) return;
+  throw InputError(flag + ": this build of covernet has no cairo (COVERNET_WITH_CAIRO), so it draws no pictures; "
+                          "leave out " + flag + " or rebuild with libcairo2-dev");
 }
 
 }  // namespace covernet::cli

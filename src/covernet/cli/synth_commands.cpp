@@ -20,7 +20,10 @@ struct SynthArgs {
 };
 
 int run_synth(const SynthArgs& a) {
-  if (!a.png.empty()) check_output_path(a.png, "--png");
+  if (!a.png.empty()) {
+    check_pictures_available("--png");
+    check_output_path(a.png, "--png");
+  }
   synth::SynthOptions o;
   o.out = a.out;
   o.version = a.version;

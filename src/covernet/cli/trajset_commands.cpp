@@ -647,6 +647,7 @@ int run_generalization(const GeneralizationArgs& a) {
   check_epsilons(a.at, "--at");
   if (!a.out.empty()) check_output_path(a.out, "--out");
   if (!a.png.empty()) {
+    check_pictures_available("--png");
     for (double at : a.at) check_output_path(png_at(a.png, at), "--png");
   }
   const DynamicInput train = load_dynamic_input(a.train, a.flags, a.quiet);
@@ -715,7 +716,10 @@ int run_generalization(const GeneralizationArgs& a) {
 int run_curve(const CurveArgs& a) {
   check_epsilons(a.epsilons, "--epsilons");
   if (!a.out.empty()) check_output_path(a.out, "--out");
-  if (!a.png.empty()) check_output_path(a.png, "--png");
+  if (!a.png.empty()) {
+    check_pictures_available("--png");
+    check_output_path(a.png, "--png");
+  }
   json summary;
   if (a.flags.states.empty()) {
     const TrajectorySet candidates = read_trajectory_set(a.candidates);
@@ -789,6 +793,7 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 }
 
 int run_plot(const PlotArgs& a) {
+  check_pictures_available("trajset plot");
   check_output_path(a.out, "--out");
   viz::TrajectoryPictureOptions options;
   options.width_px = a.width;

@@ -40,6 +40,7 @@
 #include "covernet/trajset/hybrid_set.hpp"
 #include "covernet/trajset/set_file.hpp"
 #include "covernet/trajset/set_io.hpp"
+#include "covernet/viz/canvas.hpp"
 
 namespace covernet::experiment {
 
@@ -326,11 +327,16 @@ std::string Experiment::synth_data_stage(const std::string& stage, const DataCon
     s.val_fraction = d.val_fraction;
     s.select_fraction = d.select_fraction;
     s.show_progress = options_.show_progress;
-    s.overview_png = run_dir() / png;
+    // The overview is a picture: left out by a build without cairo.
+    const bool overview = viz::pictures_available();
+    if (overview) s.overview_png = run_dir() / png;
     if (const std::string p = s.validate(); !p.empty()) throw InputError(located(config_.source, field + ": " + p));
     const synth::SynthSummary sum = synth::generate_dataroot(s);
     maybe_fail(hooks_, stage);
-    return StageOutcome{{world + "/" + d.version + "/sample_annotation.json", world + "/maps/prediction/splits.json", png},
+    std::vector<std::string> outputs = {world + "/" + d.version + "/sample_annotation.json",
+                                        world + "/maps/prediction/splits.json"};
+    if (overview) outputs.push_back(png);
+    return StageOutcome{outputs,
                         {{"dataroot", world},
                          {"scenes", sum.scenes},
                          {"train_scenes", sum.train_scenes},

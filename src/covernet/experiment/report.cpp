@@ -495,14 +495,20 @@ std::vector<std::string> write_report(const ReportInput& in) {
   const ExperimentConfig& config = *in.config;
   const double d = config.evaluation.hit_distance_m;
   const fs::path figures = in.run_dir / "figures";
-  fs::create_directories(figures);
   std::vector<std::string> written;
   std::vector<std::pair<std::string, std::string>> figure_list;  // (relative file, caption)
+  std::vector<std::pair<std::string, std::string>> set_pictures;
+  // A build without cairo writes the tables and says where the figures went.
+  const bool pictures = viz::pictures_available();
+  const std::string no_pictures =
+      "No figures: this build of covernet has no cairo (COVERNET_WITH_CAIRO); rebuild with libcairo2-dev and "
+      "rerun the report stage to draw them.";
+  if (pictures) fs::create_directories(figures);
 
-  if (write_curve(in.curve, figures / "coverage_curve.png")) {
+  if (pictures && write_curve(in.curve, figures / "coverage_curve.png")) {
     figure_list.push_back({"figures/coverage_curve.png", "Fig. 5: set size for 100% coverage of the train futures"});
   }
-  for (std::size_t i = 0; i < config.sets.coverage_epsilons_m.size(); ++i) {
+  for (std::size_t i = 0; pictures && i < config.sets.coverage_epsilons_m.size(); ++i) {
     const std::string eps = format_number(config.sets.coverage_epsilons_m[i]);
     const std::string rel = "figures/sets_heldout_" + eps + "m.png";
     if (write_sets_pareto(in.sets, config.sets.coverage_epsilons_m, i, in.run_dir / rel)) {
@@ -510,13 +516,13 @@ std::vector<std::string> write_report(const ReportInput& in) {
                                       " m against elements per agent"});
     }
   }
-  if (write_hit_rate(in.rows, d, figures / "hit_rate_vs_k.png")) {
+  if (pictures && write_hit_rate(in.rows, d, figures / "hit_rate_vs_k.png")) {
     figure_list.push_back({"figures/hit_rate_vs_k.png", "Fig. 6: HitRate_{k," + format_number(d) + "m} versus k"});
   }
-  if (write_examples(in, example_rows(config.evaluation, in.rows), figures / "examples.png")) {
+  if (pictures && write_examples(in, example_rows(config.evaluation, in.rows), figures / "examples.png")) {
     figure_list.push_back({"figures/examples.png", "Fig. 4: example predictions of several models on the same inputs"});
   }
-  const auto set_pictures = write_set_pictures(in, figures);
+  if (pictures) set_pictures = write_set_pictures(in, figures);
   for (const auto& f : figure_list) written.push_back(f.first);
   for (const auto& f : set_pictures) written.push_back(f.first);
 
@@ -537,6 +543,7 @@ std::vector<std::string> write_report(const ReportInput& in) {
      << table << "\n";
   for (const auto& [model, why] : in.pending) md << "- " << model << ": " << why << "\n";
   md << "\n## Trajectory sets\n\n" << sets_table << "\n## Figures\n\n";
+  if (!pictures) md << no_pictures << "\n";
   for (const auto& [file, caption] : figure_list) md << "### " << caption << "\n\n![" << caption << "](" << file << ")\n\n";
   if (!set_pictures.empty()) {
     md << "### Fig. 7: trajectory sets\n\n";
@@ -608,6 +615,7 @@ std::vector<std::string> write_report(const ReportInput& in) {
     html << "</tr>\n";
   }
   html << "</table>\n";
+  if (!pictures) html << "<p>" << html_escape(no_pictures) << "</p>\n";
   // The two plots side by side, then the example pictures at full width.
   html << "<div class=\"plots\">";
   for (const auto& [file, caption] : figure_list) {

@@ -1,6 +1,7 @@
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-
+# The built-in world. Its overview pictures go through viz (cairo where the build has it);
+# its drivable-area masks are drawn here and written by raster's PNG encoder, so the world
+# itself needs no picture library.
 covernet_library(synth
   SOURCES token.cpp path.cpp road_map.cpp map_expansion.cpp traffic.cpp dataroot.cpp overview_png.cpp
-  DEPS covernet::core covernet::io covernet::geometry nlohmann_json::nlohmann_json PkgConfig::CAIRO)
+          drivable_mask.cpp
+  DEPS covernet::core covernet::io covernet::geometry covernet::raster covernet::viz nlohmann_json::nlohmann_json)

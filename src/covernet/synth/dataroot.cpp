@@ -14,9 +14,11 @@
 #include "covernet/geometry/quaternion.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/synth/detail/map_expansion.hpp"
+#include "covernet/synth/detail/drivable_mask.hpp"
 #include "covernet/synth/detail/overview_png.hpp"
 #include "covernet/core/random.hpp"
 #include "covernet/synth/detail/token.hpp"
+#include "covernet/viz/canvas.hpp"
 
 namespace covernet::synth {
 
@@ -168,6 +170,10 @@ std::string SynthOptions::validate() const {
     return "mask_resolution_m_per_px = " + std::to_string(mask_resolution_m_per_px) + " must be in [0.05, 10]";
   if (std::string p = map.validate(); !p.empty()) return "map." + p;
   if (std::string p = traffic.validate(); !p.empty()) return "traffic." + p;
+  if ((!overview_png.empty() || !overview_dir.empty()) && !viz::pictures_available()) {
+    return "overview pictures were asked for, but this build of covernet has no cairo (COVERNET_WITH_CAIRO); "
+           "leave out the overview options or rebuild with libcairo2-dev";
+  }
   return {};
 }
 

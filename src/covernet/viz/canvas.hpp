@@ -54,9 +54,15 @@ struct LegendEntry {
   bool marker = false;  // draw a dot on the swatch line
 };
 
+// Whether this build draws pictures: cairo was found when it was configured
+// (COVERNET_WITH_CAIRO). Without it, constructing a Canvas throws InputError saying so;
+// callers with optional pictures (the experiment's report) ask first and leave them out.
+bool pictures_available();
+
 class Canvas {
  public:
-  // Throws std::invalid_argument unless 1 <= width, height <= 16384.
+  // Throws std::invalid_argument unless 1 <= width, height <= 16384; InputError when the
+  // build has no cairo (pictures_available()).
   Canvas(int width_px, int height_px, Color background = colors::kWhite);
   ~Canvas();
   Canvas(Canvas&&) noexcept;
@@ -72,6 +78,8 @@ class Canvas {
   // Filled discs.
   void points(std::span<const Point> points_px, Color color, double radius_px);
   void rectangle(Point top_left_px, double width_px, double height_px, Color fill);
+  // A filled closed polygon (non-zero winding); fewer than 3 points draw nothing.
+  void polygon(std::span<const Point> points_px, Color fill);
   void rectangle_outline(Point top_left_px, double width_px, double height_px, const Stroke& stroke);
   // Sans-serif text at `at_px`; `rotate_deg` turns it counter-clockwise (90: reads upwards).
   void text(Point at_px, const std::string& text, Color color, double size_px,

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <exception>
 #include <numbers>
 #include <vector>
 
@@ -81,7 +82,19 @@ void check_png() {
 }
 
 void check_canvas() {
-  // A cairo canvas filled with its background colour.
+  // A cairo canvas filled with its background colour; a library installed without cairo
+  // says so instead (viz::pictures_available) and its Canvas refuses.
+  if (!covernet::viz::pictures_available()) {
+    bool refused = false;
+    try {
+      covernet::viz::Canvas canvas(4, 3);
+    } catch (const std::exception&) {
+      refused = true;
+    }
+    check(refused, "a Canvas without cairo is refused");
+    std::printf("canvas: this install has no cairo\n");
+    return;
+  }
   covernet::viz::Canvas canvas(4, 3, covernet::viz::colors::kBlack);
   canvas.rectangle({0, 0}, 2, 3, covernet::viz::colors::kWhite);
   const auto left = canvas.pixel(0, 0);
