@@ -27,6 +27,10 @@ if(TARGET covernet_train AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/train_bench.cpp)
     target_link_libraries(augment_bench PRIVATE covernet::train covernet::raster opencv_core nlohmann_json::nlohmann_json)
     target_compile_definitions(augment_bench PRIVATE COVERNET_SHARED_DATA="${COVERNET_SHARED_DATA}")
   endif()
+  # One CoverNet step on a device, C++ against PyTorch-Python (scripts/gpu-check).
+  add_executable(step_bench step_bench.cpp)
+  target_link_libraries(step_bench PRIVATE covernet::train covernet::model covernet::io nlohmann_json::nlohmann_json)
+  target_compile_definitions(step_bench PRIVATE COVERNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_executable(inference_bench inference_bench.cpp)
   target_link_libraries(inference_bench PRIVATE covernet::train covernet::model)
   target_compile_definitions(inference_bench PRIVATE

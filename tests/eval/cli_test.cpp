@@ -72,6 +72,28 @@ TEST_F(EvalCli, PredictEqualsTheDevkitsBaselines) {
   }
 }
 
+// --max-agents 10 of mini_val's 61: tokens floor(i * 61 / 10), i = 0..9, of the split's
+// order (0, 6, 12, 18, 24, 30, 36, 42, 48, 54), each predicted as in the full run.
+TEST_F(EvalCli, MaxAgentsKeepsAnEvenSpreadOfTheSplit) {
+  const auto all = dir_ / "all.json", some = dir_ / "some.json";
+  const std::string base = "predict --dataroot " + dataroot() + " --split mini_val --model constant_velocity_heading";
+  ASSERT_EQ(run(base + " --out " + all.string()).exit_code, 0);
+  const auto r = run(base + " --max-agents 10 --out " + some.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.last_line()).at("n"), 10);
+  const auto full = predict::read_submission(all), capped = predict::read_submission(some);
+  ASSERT_EQ(full.size(), 61u);
+  ASSERT_EQ(capped.size(), 10u);
+  const std::size_t picked[10] = {0, 6, 12, 18, 24, 30, 36, 42, 48, 54};
+  for (std::size_t i = 0; i < 10; ++i) {
+    EXPECT_EQ(capped[i].token(), full[picked[i]].token()) << i;
+    EXPECT_EQ(capped[i].modes, full[picked[i]].modes) << i;
+  }
+  const auto bad = run(base + " --max-agents -1 --out " + (dir_ / "bad.json").string());
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--max-agents -1"), std::string::npos) << bad.err;
+}
+
 TEST_F(EvalCli, PredictThenEvaluateMiniValEqualsTheDevkit) {
   // Both mini_val scenes (boston-seaport and singapore-queenstown), OffRoadRate included.
   for (const char* model : {"constant_velocity_heading", "physics_oracle"}) {

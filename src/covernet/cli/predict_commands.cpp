@@ -12,6 +12,7 @@
 #include "covernet/cli/commands.hpp"
 #include "covernet/cli/output.hpp"
 #include "covernet/core/error.hpp"
+#include "covernet/core/even_spread.hpp"
 #include "covernet/core/progress.hpp"
 #include "covernet/data/nuscenes/map_expansion.hpp"
 #include "covernet/data/nuscenes/predict_helper.hpp"
@@ -36,6 +37,7 @@ struct PredictArgs {
   std::string dataroot, version = "v1.0-mini", split, model, out;
   std::string device = "auto";  // learned models: where the model runs
   int top = 25;                 // learned models: modes kept per prediction
+  int max_agents = 0;           // 0: every agent of the split; else that many, spread evenly
   bool on_road_first = false;   // condition the modes on the drivable area (eval/on_road_first.hpp)
   bool quiet = false;
 };
@@ -65,6 +67,7 @@ int run_predict(const PredictArgs& a) {
     throw InputError("--model " + a.model + ": a learned checkpoint, but this covernet was built without libtorch");
   }
 #endif
+  if (a.max_agents < 0) throw InputError("--max-agents " + std::to_string(a.max_agents) + ": must be >= 0 (0: all)");
   if (learned && (a.top < 1 || static_cast<std::size_t>(a.top) > predict::kMaxSubmissionModes)) {
     throw InputError("--top " + std::to_string(a.top) + ": must be in [1, 25] (the submission's limit)");
   }
@@ -87,10 +90,12 @@ int run_predict(const PredictArgs& a) {
   }
   const ns::PredictHelper helper(tables);
   const ns::PredictionSplit split = ns::load_prediction_split(a.dataroot, a.split);
-  // Every agent of the split (the challenge's splits hold only agents with a full future).
+  // Every agent of the split (the challenge's splits hold only agents with a full future),
+  // or --max-agents of them spread evenly over its scenes.
+  const std::vector<std::string> tokens = even_spread(split.tokens, static_cast<std::size_t>(a.max_agents));
   std::vector<data::AgentSample> samples;
-  samples.reserve(split.tokens.size());
-  for (const std::string& token : split.tokens) samples.push_back(helper.agent_sample(token));
+  samples.reserve(tokens.size());
+  for (const std::string& token : tokens) samples.push_back(helper.agent_sample(token));
   eval::PredictOptions po;
   po.batch_size = learned ? 16 : 1;  // learned models batch their rasters
   po.label = "predict " + a.model;
@@ -157,6 +162,9 @@ void add_predict_commands(CLI::App& app, Action& action) {
                   "constant_velocity_heading | physics_oracle | a learned checkpoint (RUN_DIR/best.pt)")
         ->required();
     c->add_option("--top", args->top, "Learned models: the most probable modes kept (<= 25)")->capture_default_str();
+    c->add_option("--max-agents", args->max_agents,
+                  "At most this many agents of the split, spread evenly over it (0: all)")
+        ->capture_default_str();
     c->add_flag("--on-road-first", args->on_road_first,
                 "Condition the modes on the map's drivable area: off-road modes get probability 0 and rank last "
                 "(needs maps/expansion; not in the paper)");
