@@ -259,7 +259,7 @@ TEST(ExperimentConfig, ModelEntriesAreChecked) {
 }
 
 TEST(ExperimentConfig, ShippedConfigsParse) {
-  for (const char* name : {"demo", "nuscenes-mini", "nuscenes-paper"}) {
+  for (const char* name : {"demo", "world-table1", "nuscenes-mini", "nuscenes-paper"}) {
     const std::string path = std::string(COVERNET_SOURCE_DIR) + "/configs/" + name + ".json";
     const ExperimentConfig c = load_experiment_config(path);
     EXPECT_FALSE(c.models.empty()) << path;
@@ -275,6 +275,18 @@ TEST(ExperimentConfig, ShippedConfigsParse) {
     EXPECT_NE(c.data.select_split, c.data.train_split) << path;
     EXPECT_FALSE(c.data.allow_selection_on_eval_split) << path;
   }
+  // world-table1: the paper's ranking on the built-in world, every learned model of it
+  // (MTP, MultiPath, CoverNet on a fixed, a dynamic and a hybrid set) over three seeds.
+  const ExperimentConfig t1 = load_experiment_config(std::string(COVERNET_SOURCE_DIR) + "/configs/world-table1.json");
+  EXPECT_EQ(t1.data.source, DataSource::kSynth);
+  std::vector<std::string> covernet_sets;
+  for (const char* name : {"mtp_3", "multipath_16", "covernet_fixed_eps4", "covernet_dynamic", "covernet_hybrid"}) {
+    const ModelEntry* m = t1.find_model(name);
+    ASSERT_NE(m, nullptr) << name;
+    EXPECT_EQ(m->seeds, (std::vector<std::uint64_t>{0, 1, 2})) << name;
+    if (m->kind == PredictorKind::kCoverNet) covernet_sets.push_back(m->set);
+  }
+  EXPECT_EQ(covernet_sets, (std::vector<std::string>{"fixed_eps4", "dynamic_eps3", "hybrid_eps4"}));
   // The shipped nuScenes protocols share no scene between their splits (the challenge's
   // lists, computed here from the official scene lists, independently of the config).
   namespace ns = data::nuscenes;
