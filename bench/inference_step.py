@@ -16,7 +16,8 @@ import sys
 import time
 
 import torch
-import torchvision
+
+from trunk_model import TrunkModel
 
 backbone_name, size, k, batch, repeats, threads = (sys.argv[1], int(sys.argv[2]), int(sys.argv[3]),
                                                    int(sys.argv[4]), int(sys.argv[5]), int(sys.argv[6]))
@@ -32,21 +33,7 @@ if devkit:
     model = CoverNet(ResNetBackbone(backbone_name), k, input_shape=(3, size, size))
     state_columns, which = 3, "devkit CoverNet"
 else:
-    resnet = getattr(torchvision.models, backbone_name)(weights=None)
-    features = resnet.fc.in_features
-    resnet.fc = torch.nn.Identity()
-
-    class CoverNet(torch.nn.Module):
-        def __init__(self):
-            super().__init__()
-            self.backbone = resnet
-            self.fc1 = torch.nn.Linear(features + 6, 4096)
-            self.fc2 = torch.nn.Linear(4096, k)
-
-        def forward(self, images, state):
-            return self.fc2(torch.relu(self.fc1(torch.cat([self.backbone(images), state], 1))))
-
-    model = CoverNet()
+    model = TrunkModel(backbone_name, k)
     state_columns, which = 6, "torchvision CoverNet"
 
 model.eval()

@@ -18,7 +18,8 @@ import time
 
 import numpy as np
 import torch
-import torchvision
+
+from trunk_model import TrunkModel
 
 p = argparse.ArgumentParser()
 p.add_argument("--device", default="cpu")
@@ -36,24 +37,7 @@ device = torch.device(a.device)
 torch.manual_seed(0)
 trajectory_set = torch.from_numpy(np.load(a.set)).float().to(device)  # [K, 12, 2]
 k = trajectory_set.shape[0]
-resnet = getattr(torchvision.models, a.backbone)(weights=None)
-features = resnet.fc.in_features
-resnet.fc = torch.nn.Identity()
-
-
-class CoverNet(torch.nn.Module):
-    def __init__(self):
-        super().__init__()
-        self.backbone = resnet
-        self.fc1 = torch.nn.Linear(features + 6, 4096)
-        self.fc2 = torch.nn.Linear(4096, k)
-
-    def forward(self, images, state):
-        x = torch.cat([self.backbone(images), state], 1)
-        return self.fc2(torch.relu(self.fc1(x)))
-
-
-model = CoverNet().to(device)
+model = TrunkModel(a.backbone, k).to(device)  # CoverNet: |K| logits
 images = torch.rand(a.batch, 3, a.size, a.size, device=device)
 if a.channels_last:
     model = model.to(memory_format=torch.channels_last)

@@ -11,30 +11,14 @@ import sys
 import time
 
 import torch
-import torchvision
+
+from trunk_model import TrunkModel
 
 backbone_name, size, batch, steps, threads = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
 torch.set_num_threads(threads)
 torch.manual_seed(0)
 modes, horizon = 3, 12
-resnet = getattr(torchvision.models, backbone_name)(weights=None)
-features = resnet.fc.in_features
-resnet.fc = torch.nn.Identity()
-
-
-class Mtp(torch.nn.Module):
-    def __init__(self):
-        super().__init__()
-        self.backbone = resnet
-        self.fc1 = torch.nn.Linear(features + 6, 4096)
-        self.fc2 = torch.nn.Linear(4096, modes * (2 * horizon + 1))
-
-    def forward(self, images, state):
-        x = torch.cat([self.backbone(images), state], 1)
-        return self.fc2(torch.relu(self.fc1(x)))
-
-
-model = Mtp()
+model = TrunkModel(backbone_name, modes * (2 * horizon + 1))  # MTP
 model.train()
 optimizer = torch.optim.SGD(model.parameters(), lr=1e-4, momentum=0.9, weight_decay=5e-4)
 images = torch.rand(batch, 3, size, size)
