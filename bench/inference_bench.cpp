@@ -16,6 +16,7 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -31,6 +32,7 @@
 #include "covernet/train/inference.hpp"
 #include "covernet/train/trainer.hpp"
 #include "covernet/trajset/set_io.hpp"
+#include "python_side.hpp"
 
 namespace {
 
@@ -113,35 +115,23 @@ fs::path trained_checkpoint(const fs::path& dir, const std::string& backbone, co
 
 // The Python side, or a null json with the reason on stderr.
 json python_forward(const std::string& backbone, int size, std::size_t k, int batch, int repeats, int threads,
-                    const std::string& devkit) {
+                    const std::string& devkit, bool kept_memory) {
   const std::string script = std::string(COVERNET_SOURCE_DIR) + "/bench/inference_step.py";
-  // Debian's interpreter, where python3-torch installs (a python3 on PATH may lack it).
-  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   // The devkit imports pyquaternion; ../shared/tools/devkit/shims stands in for it (next
   // to the shared data, or next to the source tree when the build was not told where).
   const fs::path shared = std::string(COVERNET_SHARED_DATA).empty()
                               ? fs::path(COVERNET_SOURCE_DIR).parent_path() / "shared/data"
                               : fs::path(COVERNET_SHARED_DATA);
   const fs::path shims = shared.parent_path() / "tools/devkit/shims";
-  std::string cmd = (devkit.empty() ? "" : "PYTHONPATH='" + devkit + ":" + shims.string() + "' ") + python + " " + script + " " + backbone + " " + std::to_string(size) + " " + std::to_string(k) +
-                    " " + std::to_string(batch) + " " + std::to_string(repeats) + " " + std::to_string(threads);
+  std::string cmd = bench::same_malloc_prefix(kept_memory) +
+                    (devkit.empty() ? "" : "PYTHONPATH='" + devkit + ":" + shims.string() + "' ") +
+                    bench::debian_python() + " " + script + " " + backbone + " " + std::to_string(size) + " " +
+                    std::to_string(k) + " " + std::to_string(batch) + " " + std::to_string(repeats) + " " +
+                    std::to_string(threads);
   if (!devkit.empty()) cmd += " '" + devkit + "'";
   cmd += " 2>/dev/null";
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return nullptr;
-  std::string out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) out += buf.data();
-  if (::pclose(pipe) != 0 || out.empty()) {
-    std::cerr << "inference_bench: the PyTorch-Python side did not run (python3-torch, python3-torchvision; "
-                 "with --devkit, the devkit's python-sdk); skipping it\n";
-    return nullptr;
-  }
-  try {
-    return json::parse(out.substr(0, out.find('\n')));
-  } catch (const json::exception&) {
-    return nullptr;
-  }
+  return bench::run_python_json(
+      cmd, "inference_bench", "python3-torch, python3-torchvision; with --devkit, the devkit's python-sdk");
 }
 
 }  // namespace
@@ -171,6 +161,8 @@ int main(int argc, char** argv) {
   }
   if (!devkit.empty() && fs::exists(fs::path(devkit) / "python-sdk")) devkit = (fs::path(devkit) / "python-sdk").string();
   train::set_compute_threads(threads);
+  // As the covernet CLI runs (core/tensor_memory.hpp); the Python side gets the same.
+  const bool kept_memory = !core::environment_tunes_malloc(std::getenv) && core::keep_freed_tensor_memory();
   const fs::path dir = fs::temp_directory_path() / ("covernet_inference_bench_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path set = write_set(dir, set_size);
@@ -202,7 +194,7 @@ int main(int argc, char** argv) {
         }
       }
       const double cpp_ms = median(times) * 1e3 / batch;
-      const json py = python_forward(backbone, model.rows(), set_size, batch, repeats, threads, devkit);
+      const json py = python_forward(backbone, model.rows(), set_size, batch, repeats, threads, devkit, kept_memory);
       const double py_ms = py.is_null() ? 0.0 : py.at("seconds").get<double>() * 1e3 / batch;
       std::printf("%-9s %5d %10.2f %14.1f %14s %8s\n", backbone.c_str(), batch, load_s, cpp_ms,
                   py.is_null() ? "-" : fixed(py_ms, 1).c_str(), py.is_null() ? "-" : (fixed(py_ms / cpp_ms, 2) + "x").c_str());

@@ -14,9 +14,9 @@
 // (train_bench and the trainer's loader_wait_s do that).
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -28,6 +28,7 @@
 #include "covernet/io/npy.hpp"
 #include "covernet/model/trajectory_model.hpp"
 #include "covernet/train/device.hpp"
+#include "python_side.hpp"
 
 namespace {
 
@@ -115,30 +116,15 @@ json cpp_step(const Args& a, const fs::path& set_path) {
 }
 
 // The Python side's JSON line, or null with the reason on stderr.
-json python_step(const Args& a, const fs::path& set_path) {
+json python_step(const Args& a, const fs::path& set_path, bool kept_memory) {
   const std::string script = std::string(COVERNET_SOURCE_DIR) + "/bench/step_bench.py";
-  const std::string cmd = a.python + " " + script + " --device " + a.device + " --backbone " + a.backbone +
-                          " --size " + std::to_string(a.size) + " --batch " + std::to_string(a.batch) +
+  const std::string cmd = bench::same_malloc_prefix(kept_memory) + a.python + " " + script + " --device " + a.device +
+                          " --backbone " + a.backbone + " --size " + std::to_string(a.size) + " --batch " +
+                          std::to_string(a.batch) +
                           " --precision " + a.precision + " --set " + set_path.string() + " --steps " +
                           std::to_string(a.steps) + " --warmup " + std::to_string(a.warmup) +
                           (a.channels_last ? " --channels-last" : "");
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return nullptr;
-  std::string out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) out += buf.data();
-  if (::pclose(pipe) != 0 || out.empty()) {
-    std::cerr << "step_bench: the PyTorch-Python side failed (" << cmd << ")\n";
-    return nullptr;
-  }
-  // The last line is the JSON (torch may warn on the lines before it).
-  while (!out.empty() && out.back() == '\n') out.pop_back();
-  try {
-    return json::parse(out.substr(out.rfind('\n') == std::string::npos ? 0 : out.rfind('\n') + 1));
-  } catch (const json::exception&) {
-    std::cerr << "step_bench: the PyTorch-Python side printed no JSON: " << out << "\n";
-    return nullptr;
-  }
+  return bench::run_python_json(cmd, "step_bench", cmd);
 }
 
 int usage() {
@@ -169,6 +155,8 @@ int main(int argc, char** argv) {
   }
   if (a.size < 32 || a.batch < 1 || a.set_size < 2 || a.steps < 1 || a.warmup < 0) return usage();
   if (!config::parse<config::MixedPrecision>(a.precision) || !config::parse<config::Backbone>(a.backbone)) return usage();
+  // As the covernet CLI runs (core/tensor_memory.hpp); the Python side gets the same.
+  const bool kept_memory = !core::environment_tunes_malloc(std::getenv) && core::keep_freed_tensor_memory();
   const fs::path dir = fs::temp_directory_path();
   const fs::path set_path = write_random_set(a.set_size, dir);
   std::printf("CoverNet train step: %s at %dx%d, batch %d, set of %d, %s%s, on %s; median of %d steps after %d\n",
@@ -183,7 +171,7 @@ int main(int argc, char** argv) {
                  {"batch", a.batch}, {"precision", a.precision}, {"set_size", a.set_size},
                  {"channels_last", a.channels_last}, {"steps", a.steps}, {"cpp", cpp}};
   if (a.run_python) {
-    const json py = python_step(a, set_path);
+    const json py = python_step(a, set_path, kept_memory);
     if (!py.is_null()) {
       const double p = py.at("median_step_s").get<double>();
       std::printf("  PyTorch-Python   %8.4f s/step  %8.1f samples/s   C++ time / Python time %.3f\n", p,

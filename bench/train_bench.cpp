@@ -3,14 +3,21 @@
 // the loader's throughput (rasters made on the fly, samples/s) against the step rate.
 //
 //   build/bench/train_bench [--steps N] [--threads T] [--loader-threads L] [--quick]
+//                           [--case BACKBONE:SIZE] [--batch B] [--no-python] [--compare-malloc]
 // Step: MTP (3 modes) on ResNet-18 at 224x224 and ResNet-50 at 500x500, batch 8, SGD
 // momentum 0.9, median of N steps after one warm-up. Loader: nuScenes mini (../shared)
-// mini_train, rasters at each size, batches of 8. --quick: ResNet-18 only.
+// mini_train, rasters at each size, batches of 8. --quick: ResNet-18 only. --case: that
+// backbone and size only (e.g. resnet18:200, the shipped mini study's), --batch its batch.
+// The allocator is set as the covernet CLI sets it (core/tensor_memory.hpp: freed tensor
+// memory kept for reuse), and the PyTorch-Python side gets the same settings through
+// GLIBC_TUNABLES, unless the environment already tunes malloc. --compare-malloc: the first
+// case's C++ step is first timed with glibc's defaults (the process's state at start),
+// then with the kept memory, and the ratio is printed.
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -20,10 +27,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "covernet/core/tensor_memory.hpp"
 #include "covernet/data/nuscenes/tables.hpp"
 #include "covernet/model/trajectory_model.hpp"
 #include "covernet/raster/rasterizer.hpp"
 #include "covernet/train/loader.hpp"
+#include "python_side.hpp"
 
 namespace {
 
@@ -71,29 +80,12 @@ double cpp_step_s(const std::string& backbone, int size, int batch, int steps) {
 }
 
 // The Python step, or a null json with the reason on stderr.
-json python_step(const std::string& backbone, int size, int batch, int steps, int threads) {
+json python_step(const std::string& backbone, int size, int batch, int steps, int threads, bool kept_memory) {
   const std::string script = std::string(COVERNET_SOURCE_DIR) + "/bench/train_step.py";
-  // Debian's interpreter, where python3-torch installs (a pyenv python3 on PATH lacks it).
-  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const std::string cmd = python + " " + script + " " + backbone + " " + std::to_string(size) + " " +
-                          std::to_string(batch) + " " + std::to_string(steps) + " " + std::to_string(threads) +
-                          " 2>/dev/null";
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return nullptr;
-  std::string out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) out += buf.data();
-  const int status = ::pclose(pipe);
-  if (status != 0 || out.empty()) {
-    std::cerr << "train_bench: the PyTorch-Python side did not run (apt-get install python3-torch "
-                 "python3-torchvision); skipping it\n";
-    return nullptr;
-  }
-  try {
-    return json::parse(out.substr(0, out.find('\n')));
-  } catch (const json::exception&) {
-    return nullptr;
-  }
+  const std::string cmd = bench::same_malloc_prefix(kept_memory) + bench::debian_python() + " " + script + " " +
+                          backbone + " " + std::to_string(size) + " " + std::to_string(batch) + " " +
+                          std::to_string(steps) + " " + std::to_string(threads) + " 2>/dev/null";
+  return bench::run_python_json(cmd, "train_bench", "apt-get install python3-torch python3-torchvision");
 }
 
 // Loader throughput in samples/s: real mini_train samples rastered at `size`, batches of 8.
@@ -127,15 +119,22 @@ json loader_rate(const data::nuscenes::Tables& tables, int size, int threads) {
 int main(int argc, char** argv) {
   int steps = 3, threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   int loader_threads = threads;
-  bool quick = false;
+  int batch = 8;
+  bool quick = false, python = true, compare_malloc = false;
+  std::string only_case;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--steps" && i + 1 < argc) steps = std::stoi(argv[++i]);
     else if (a == "--threads" && i + 1 < argc) threads = std::stoi(argv[++i]);
     else if (a == "--loader-threads" && i + 1 < argc) loader_threads = std::stoi(argv[++i]);
     else if (a == "--quick") quick = true;
+    else if (a == "--case" && i + 1 < argc) only_case = argv[++i];
+    else if (a == "--batch" && i + 1 < argc) batch = std::stoi(argv[++i]);
+    else if (a == "--no-python") python = false;
+    else if (a == "--compare-malloc") compare_malloc = true;
     else {
-      std::cerr << "usage: train_bench [--steps N] [--threads T] [--loader-threads L] [--quick]\n";
+      std::cerr << "usage: train_bench [--steps N] [--threads T] [--loader-threads L] [--quick] "
+                   "[--case BACKBONE:SIZE] [--batch B] [--no-python] [--compare-malloc]\n";
       return 2;
     }
   }
@@ -149,13 +148,28 @@ int main(int argc, char** argv) {
   }
   std::vector<std::pair<std::string, int>> cases = {{"resnet18", 224}};
   if (!quick) cases.emplace_back("resnet50", 500);
-  const int batch = 8;
+  if (!only_case.empty()) {
+    const auto colon = only_case.find(':');
+    if (colon == std::string::npos) {
+      std::cerr << "train_bench: --case " << only_case << ": expected BACKBONE:SIZE, e.g. resnet18:200\n";
+      return 2;
+    }
+    cases = {{only_case.substr(0, colon), std::stoi(only_case.substr(colon + 1))}};
+  }
+  const bool env_malloc = core::environment_tunes_malloc(std::getenv);
+  std::optional<double> default_malloc_step;
+  if (compare_malloc && !env_malloc) {
+    default_malloc_step = cpp_step_s(cases.front().first, cases.front().second, batch, steps);
+  }
+  const bool kept_memory = !env_malloc && core::keep_freed_tensor_memory();
+  std::cout << (kept_memory ? "freed tensor memory kept (core/tensor_memory.hpp)" : "malloc as the environment sets it")
+            << "\n";
   std::cout << "train step, batch " << batch << ", " << threads << " torch threads, median of " << steps
             << " steps (CPU)\n";
   json all = json::array();
   for (const auto& [backbone, size] : cases) {
     const double cpp = cpp_step_s(backbone, size, batch, steps);
-    const json py = python_step(backbone, size, batch, steps, threads);
+    const json py = python ? python_step(backbone, size, batch, steps, threads, kept_memory) : json(nullptr);
     json row = {{"backbone", backbone}, {"size", size}, {"batch", batch}, {"cpp_step_s", cpp},
                 {"cpp_samples_per_s", batch / cpp}};
     std::printf("  %-9s %3dx%-3d  C++ libtorch %7.3f s/step (%6.1f samples/s)", backbone.c_str(), size, size, cpp,
@@ -166,6 +180,11 @@ int main(int argc, char** argv) {
       std::printf("   PyTorch-Python %7.3f s/step   C++/Python %.2f", p, cpp / p);
     }
     std::printf("\n");
+    if (default_malloc_step && all.empty()) {
+      row["cpp_step_s_default_malloc"] = *default_malloc_step;
+      std::printf("  %-9s %3dx%-3d  C++ libtorch, glibc's default malloc %7.3f s/step: kept memory %.2fx as fast\n",
+                  backbone.c_str(), size, size, *default_malloc_step, *default_malloc_step / cpp);
+    }
     if (tables) {
       const json l = loader_rate(*tables, size, loader_threads);
       row["loader"] = l;
@@ -175,6 +194,7 @@ int main(int argc, char** argv) {
     }
     all.push_back(row);
   }
-  std::cout << json{{"bench", "train"}, {"threads", threads}, {"results", all}}.dump() << "\n";
+  const json summary = {{"bench", "train"}, {"threads", threads}, {"kept_tensor_memory", kept_memory}, {"results", all}};
+  std::cout << summary.dump() << "\n";
   return 0;
 }

@@ -1,1 +1,2 @@
-covernet_test(core SOURCES error_test.cpp even_spread_test.cpp progress_test.cpp safe_name_test.cpp DEPS covernet::core)
+covernet_test(core SOURCES error_test.cpp even_spread_test.cpp progress_test.cpp safe_name_test.cpp
+                    tensor_memory_test.cpp DEPS covernet::core)

@@ -1,13 +1,18 @@
 // covernet: multimodal trajectory prediction with trajectory sets (CoverNet, CVPR 2020).
 
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "covernet/cli/commands.hpp"
 #include "covernet/core/error.hpp"
+#include "covernet/core/tensor_memory.hpp"
 
 int main(int argc, char** argv) {
+  // Training and inference steps reuse their tensor buffers instead of page-faulting them
+  // in again each step (core/tensor_memory.hpp: 2x on a CPU training step).
+  if (!covernet::core::environment_tunes_malloc(std::getenv)) covernet::core::keep_freed_tensor_memory();
   CLI::App app{"covernet: multimodal trajectory prediction with trajectory sets"};
   app.require_subcommand(1);
   covernet::cli::Action action;

@@ -1,1 +1,1 @@
-covernet_library(core SOURCES progress.cpp safe_name.cpp)
+covernet_library(core SOURCES progress.cpp safe_name.cpp tensor_memory.cpp)
