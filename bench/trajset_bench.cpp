@@ -15,7 +15,8 @@
 //  6. The speed-conditioned builders (speed_conditioned_set.hpp: one fixed cover or
 //     joint hybrid per speed bin) on 20k and 200k candidates at epsilon 2, against the
 //     fixed cover of the same candidates in the same run: seconds, bins, elements per
-//     candidate's own bin (mean, max) (--speed-only).
+//     candidate's own bin (mean, max); speed_fixed also refined by 3 refine_to_means
+//     iterations ("speed_fixed r3") (--speed-only).
 // Candidates are plausible vehicle futures from the built-in kinematic sampler.
 // A plain program rather than Google Benchmark: the figures that matter are a
 // comparison with an external process and per-case peak memory.
@@ -286,17 +287,21 @@ void speed_section(const std::vector<std::size_t>& sizes) {
     const SampledCandidates sampled = sample_candidates(sampler);
     const std::vector<float> speeds = speeds_from_states(sampled.states, n, "states");
     std::printf("\n== speed-conditioned sets vs the fixed cover, %zu candidates, epsilon %.1f ==\n", n, kEps);
-    std::printf("%-13s %6s %10s %14s %10s\n", "set", "bins", "seconds", "mean per agent", "max");
+    std::printf("%-15s %6s %10s %14s %10s\n", "set", "bins", "seconds", "mean per agent", "max");
     FixedCoverOptions fixed;
     fixed.epsilon_m = kEps;
     fixed.show_progress = false;
     const FixedCoverResult all_fixed = greedy_cover(sampled.futures, fixed);
-    std::printf("%-13s %6d %9.2fs %14zu %10zu\n", "fixed", 1, all_fixed.seconds, all_fixed.chosen.size(),
+    std::printf("%-15s %6d %9.2fs %14zu %10zu\n", "fixed", 1, all_fixed.seconds, all_fixed.chosen.size(),
                 all_fixed.chosen.size());
-    for (const BinFamily family : {BinFamily::kFixed, BinFamily::kHybrid}) {
+    // speed_fixed, then the same refined by 3 refine_to_means iterations, then speed_hybrid.
+    for (const auto& [family, refine] : {std::pair{BinFamily::kFixed, std::size_t{0}},
+                                         std::pair{BinFamily::kFixed, std::size_t{3}},
+                                         std::pair{BinFamily::kHybrid, std::size_t{0}}}) {
       SpeedConditionedOptions options;
       options.family = family;
       options.epsilon_m = kEps;
+      options.refine_iterations = refine;
       options.show_progress = false;
       const auto start = std::chrono::steady_clock::now();
       const SpeedConditionedSet set = build_speed_conditioned_set(sampled.futures, speeds, profiles, options);
@@ -308,8 +313,8 @@ void speed_section(const std::vector<std::size_t>& sizes) {
         total += static_cast<double>(k);
         largest = std::max(largest, k);
       }
-      std::printf("%-13s %6zu %9.2fs %14.0f %10zu\n",
-                  family == BinFamily::kFixed ? "speed_fixed" : "speed_hybrid", set.bins.size(), seconds,
+      const char* name = family == BinFamily::kHybrid ? "speed_hybrid" : refine > 0 ? "speed_fixed r3" : "speed_fixed";
+      std::printf("%-15s %6zu %9.2fs %14.0f %10zu\n", name, set.bins.size(), seconds,
                   total / static_cast<double>(n), largest);
     }
   }

@@ -335,7 +335,22 @@ TEST_F(DynamicCli, SpeedConditionedSetBuildsCoversAndExpandsPerBin) {
   expect_failure(run("trajset speed" + inputs() + " --epsilon 2 --family hybrid --min-gain 2" + kGrid + " --out " +
                      path("x.json")),
                  "applies to fixed bins only");
+  expect_failure(run("trajset speed" + inputs() + " --epsilon 2 --family hybrid --refine 1" + kGrid + " --out " +
+                     path("x.json")),
+                 "refine_iterations = 1: applies to fixed bins only");
   EXPECT_FALSE(std::filesystem::exists(path("x.json")));
+  // --refine: each bin's elements move to the means of what they cover, the bins and
+  // their sizes stay.
+  const auto r = run("trajset speed" + inputs() + " --epsilon 2 --edges 4,8 --min-candidates 50 --refine 2" + kGrid +
+                     " --out " + path("speed_r.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.last_line()).at("refine"), 2);
+  const auto refined = trajset::read_speed_conditioned_set(path("speed_r.json"));
+  ASSERT_EQ(refined.bins.size(), set.bins.size());
+  for (std::size_t i = 0; i < set.bins.size(); ++i) {
+    EXPECT_EQ(refined.bins[i].size(), set.bins[i].size()) << i;
+    EXPECT_NE(refined.bins[i].fixed.values(), set.bins[i].fixed.values()) << i;
+  }
   // The held-out protocol with the speed families and augmentation.
   const std::string g_args = " --train " + path("f.npy") + " --states " + path("s.npy") + " --test " + path("f.npy") +
                              " --test-states " + path("s.npy") + " --epsilons 2 --families fixed,speed_fixed" +

@@ -433,6 +433,18 @@ TEST(ExperimentConfig, SpeedConditionedSetsAreBuiltAsConfigured) {
   EXPECT_NE(error_of(j).find("sets.speed.min_gain: min_gain = 2: applies to fixed bins only"), std::string::npos)
       << error_of(j);
   j["sets"]["speed"]["min_gain"] = 1;
+  j["sets"]["speed"]["refine"] = 3;
+  EXPECT_NE(error_of(j).find("sets.speed.refine: refine_iterations = 3: applies to fixed bins only"),
+            std::string::npos)
+      << error_of(j);
+  j["sets"]["speed"]["family"] = "fixed";
+  EXPECT_EQ(parse_experiment_config(j, "cfg.json").sets.speed.refine, 3u);
+  EXPECT_EQ(to_json(parse_experiment_config(j, "cfg.json").sets).at("speed").at("refine"), 3);
+  EXPECT_FALSE(to_json(c.sets).at("speed").contains("refine")) << "off: not in the stage hash";
+  j["sets"]["speed"]["refine"] = -1;
+  EXPECT_NE(error_of(j).find("sets.speed.refine"), std::string::npos) << error_of(j);
+  j["sets"]["speed"]["refine"] = 0;
+  j["sets"]["speed"]["family"] = "hybrid";
   j["sets"]["speed"]["scales"] = {1.0};
   EXPECT_NE(error_of(j).find("sets.speed.augment: "), std::string::npos) << error_of(j);
   j["sets"]["speed"]["scales"] = {0.9};

@@ -372,6 +372,26 @@ TEST_F(ExperimentRun, SpeedConditionedSetsAreBuiltByTheStudy) {
   j["sets"]["speed"]["scales"] = {1.2};
   const json again = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
   EXPECT_EQ(stages_that(again, "ran"), (std::set<std::string>{"set/speed_eps4", "report"}));
+  // Refined bins: the stage runs again and writes the hand-built set refined the same way.
+  j["sets"]["speed"]["refine"] = 2;
+  const json refined = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
+  EXPECT_EQ(stages_that(refined, "ran"), (std::set<std::string>{"set/speed_eps4", "report"}));
+  augment.scales = {1.2};
+  const trajset::AugmentedSpeeds from12 = trajset::augment_with_speeds(train_futures, train_speeds, augment);
+  so.refine_iterations = 2;
+  const trajset::SpeedConditionedSet refined_by_hand =
+      trajset::build_speed_conditioned_set(from12.futures, from12.speeds_mps, {}, so);
+  so.refine_iterations = 0;
+  const trajset::SpeedConditionedSet plain12 =
+      trajset::build_speed_conditioned_set(from12.futures, from12.speeds_mps, {}, so);
+  const trajset::SpeedConditionedSet written = trajset::read_speed_conditioned_set(d / "sets" / "speed_eps4.json");
+  ASSERT_EQ(written.bins.size(), refined_by_hand.bins.size());
+  std::size_t moved = 0;
+  for (std::size_t b = 0; b < written.bins.size(); ++b) {
+    EXPECT_EQ(written.bins[b].fixed.values(), refined_by_hand.bins[b].fixed.values()) << "bin " << b;
+    if (refined_by_hand.bins[b].fixed.values() != plain12.bins[b].fixed.values()) ++moved;
+  }
+  EXPECT_GT(moved, 0u) << "refinement moved nothing: the check above could not tell";
   fs::remove_all(d);
 }
 

@@ -26,9 +26,9 @@ GeneralizationOptions quiet(std::vector<std::string> families) {
 }
 
 TEST(HeldOutCoverage, AFixedSetOnALineByHand) {
-  // Train {0, 0.5, 10}, epsilon 1: the greedy cover is {0.5, 10} (0.5 covers 0 and itself).
-  // Test {0.5, 5, 9.2}: within 1 m: 0.5 (0) and 9.2 (0.8): 2/3; within 4 m the same; 5 is
-  // 4.5 m from 0.5 and 5 m from 10, so within 5 m all three.
+  // Train {0, 0.5, 10}, epsilon 1: the greedy cover is {0, 10} (0 and 0.5 each cover
+  // both; the tie goes to index 0). Test {0.5, 5, 9.2}: within 1 m: 0.5 (0.5) and 9.2
+  // (0.8): 2/3; within 4 m the same; 5 is 5 m from 0 and from 10, so within 5 m all three.
   const TrajectorySet train = on_a_line({0.0f, 0.5f, 10.0f});
   const TrajectorySet test = on_a_line({0.5f, 5.0f, 9.2f});
   GeneralizationOptions o = quiet({"fixed"});
@@ -43,6 +43,28 @@ TEST(HeldOutCoverage, AFixedSetOnALineByHand) {
   EXPECT_EQ(r.rows[0].train_coverage, 1.0);
   EXPECT_EQ(r.n_train, 3u);
   EXPECT_EQ(r.n_test, 3u);
+}
+
+TEST(HeldOutCoverage, RefinedFixedSetOnALineByHand) {
+  // Train {0, 0.5, 10}, epsilon 1: 0 and 0.5 each cover both, the tie goes to index 0,
+  // so the cover is {0, 10}. Refined once, 0 moves to the mean of 0 and 0.5, 0.25; 10
+  // covers only itself. Test {0.4, 9.2}: 0.4 is 0.15 from 0.25 (0.4 from 0 before), 9.2
+  // is 0.8 from 10: within 0.3 m 1/2 (0 before), within 1 m both.
+  const TrajectorySet train = on_a_line({0.0f, 0.5f, 10.0f});
+  const TrajectorySet test = on_a_line({0.4f, 9.2f});
+  GeneralizationOptions o = quiet({"fixed"});
+  o.build_epsilons_m = {1.0};
+  o.at_m = {0.3, 1.0};
+  const std::vector<float> train_speeds(3, 1.0f), test_speeds(2, 1.0f);
+  EXPECT_EQ(held_out_coverage(train, train_speeds, test, test_speeds, {}, o).rows[0].coverage,
+            (std::vector<double>{0.0, 1.0}));
+  o.refine_iterations = 1;
+  const GeneralizationReport r = held_out_coverage(train, train_speeds, test, test_speeds, {}, o);
+  EXPECT_EQ(r.rows[0].elements, 2u);
+  EXPECT_EQ(r.rows[0].coverage, (std::vector<double>{0.5, 1.0}));
+  EXPECT_EQ(r.rows[0].train_coverage, 1.0);  // 0.25, 0.25 and 0 from an element
+  o.refine_iterations = 101;
+  EXPECT_NE(o.validate().find("refine_iterations = 101: must be <= 100"), std::string::npos);
 }
 
 TEST(HeldOutCoverage, EveryFamilyCoversItsOwnTrainFuturesAndMoreElementsCoverMore) {

@@ -9,6 +9,7 @@
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
+#include "covernet/trajset/refine_to_means.hpp"
 #include "covernet/trajset/set_file.hpp"
 #include "dynamic_test_sets.hpp"
 
@@ -190,6 +191,36 @@ TEST(SpeedConditionedSet, EveryBinCoversItsOwnCandidatesFixedAndHybrid) {
   }
 }
 
+TEST(SpeedConditionedSet, RefinedFixedBinsAreEachBinsGreedyCoverMovedToTheMeansOfItsOwnCandidates) {
+  const testing::SampledWithSpeeds s = testing::sampled_with_speeds(600, 5);
+  SpeedConditionedOptions options;
+  options.epsilon_m = 2.0;
+  options.edges_mps = {3.0, 6.0, 10.0};
+  options.overlap_mps = 0.5;
+  options.min_candidates = 20;
+  options.show_progress = false;
+  const SpeedConditionedSet plain = build_speed_conditioned_set(s.futures, s.speeds, {}, options);
+  options.refine_iterations = 2;
+  const SpeedConditionedSet refined = build_speed_conditioned_set(s.futures, s.speeds, {}, options);
+  ASSERT_EQ(refined.edges_mps, plain.edges_mps);
+  ASSERT_EQ(refined.bins.size(), plain.bins.size());
+  std::vector<double> lo = {0.0}, hi = refined.edges_mps;  // the bins after any merging
+  lo.insert(lo.end(), refined.edges_mps.begin(), refined.edges_mps.end());
+  hi.push_back(1e9);
+  std::size_t moved = 0;
+  for (std::size_t b = 0; b < plain.bins.size(); ++b) {
+    // The bin's own candidates: speeds in [lo - overlap, hi + overlap).
+    std::vector<std::size_t> members;
+    for (std::size_t i = 0; i < s.speeds.size(); ++i) {
+      if (s.speeds[i] >= lo[b] - 0.5 && s.speeds[i] < hi[b] + 0.5) members.push_back(i);
+    }
+    const TrajectorySet expected = refine_to_means(plain.bins[b].fixed, s.futures.subset(members), 2.0, 2);
+    EXPECT_EQ(refined.bins[b].fixed.values(), expected.values()) << "bin " << b;
+    if (refined.bins[b].fixed.values() != plain.bins[b].fixed.values()) ++moved;
+  }
+  EXPECT_GT(moved, 0u) << "refinement moved no bin's elements";
+}
+
 TEST(SpeedConditionedSet, QuantileBinsSplitTheCandidatesEvenly) {
   // Speeds 0, 1, ..., 99: quartiles (numpy linear) at 24.75, 49.5, 74.25.
   std::vector<float> xy, speeds;
@@ -219,6 +250,13 @@ TEST(SpeedConditionedSet, OptionsAndInputsAreChecked) {
   options.min_candidates = 0;
   EXPECT_NE(options.validate().find("min_candidates"), std::string::npos);
   options.min_candidates = 1;
+  options.refine_iterations = 101;
+  EXPECT_NE(options.validate().find("refine_iterations = 101: must be <= 100"), std::string::npos);
+  options.refine_iterations = 1;
+  options.family = BinFamily::kHybrid;
+  EXPECT_NE(options.validate().find("refine_iterations = 1: applies to fixed bins only"), std::string::npos);
+  options.family = BinFamily::kFixed;
+  EXPECT_EQ(options.validate(), "");
   const TrajectorySet one(1, kT, line(0.0f, 5.0f));
   EXPECT_THROW(build_speed_conditioned_set(one, std::vector<float>{1.0f, 2.0f}, {}, options), InputError);
   EXPECT_THROW(build_speed_conditioned_set(one, std::vector<float>{-1.0f}, {}, options), InputError);

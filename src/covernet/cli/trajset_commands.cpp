@@ -457,6 +457,7 @@ struct SpeedArgs {
   SpeedFlags speed;
   AugmentOptions augment;
   std::size_t min_gain = 1;
+  std::size_t refine = 0;
   bool allow_larger = false;
   bool quiet = false;
 };
@@ -469,6 +470,7 @@ int run_speed(const SpeedArgs& a) {
   augment_input(in, a.augment, "--mirror/--scales/--rotations");
   SpeedConditionedOptions options = speed_options(a.speed);
   options.min_gain = a.min_gain;
+  options.refine_iterations = a.refine;
   const auto family = parse_bin_family(a.family);
   if (!family) throw InputError("--family " + a.family + ": must be fixed or hybrid");
   options.family = *family;
@@ -513,6 +515,7 @@ int run_speed(const SpeedArgs& a) {
                  {"n_built_from", in.candidates.size()},
                  {"epsilon", a.epsilon},
                  {"min_gain", a.min_gain},
+                 {"refine", a.refine},
                  {"overlap_mps", set.overlap_mps},
                  {"seconds", seconds},
                  {"out", a.out}});
@@ -592,6 +595,7 @@ struct GeneralizationArgs {
   SpeedFlags speed;    // of the speed_* families
   AugmentOptions augment;
   std::size_t min_gain = 1;
+  std::size_t refine = 0;
   bool quiet = false;
 };
 
@@ -666,11 +670,12 @@ int run_generalization(const GeneralizationArgs& a) {
   options.speed = speed_options(a.speed);
   options.augment = a.augment;
   options.min_gain = a.min_gain;
+  options.refine_iterations = a.refine;
   options.speed.hybrid.dynamic.min_new_candidates = train.options.min_new_candidates;
   options.speed.hybrid.dynamic.max_profiles = train.options.max_profiles;
   options.show_progress = !a.quiet;
   if (const std::string p = options.validate(); !p.empty()) {
-    throw InputError("--families/--epsilons/--at/--speed-*/--augment-*/--min-gain: " + p);
+    throw InputError("--families/--epsilons/--at/--speed-*/--augment-*/--min-gain/--refine: " + p);
   }
   const GeneralizationReport r =
       held_out_coverage(train.candidates, train.speeds, test.candidates, test.speeds, train.profiles, options);
@@ -696,6 +701,7 @@ int run_generalization(const GeneralizationArgs& a) {
                   {"augment", {{"mirror", a.augment.mirror}, {"scales", a.augment.scales},
                                {"rotations_deg", a.augment.rotations_deg}}},
                   {"min_gain", a.min_gain},
+                  {"refine", a.refine},
                   {"n_test", r.n_test},
                   {"n_profiles_grid", r.n_profiles_grid},
                   {"at_m", r.at_m},
@@ -939,6 +945,9 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_option("--min-gain", args->min_gain,
                   "fixed, speed_fixed: stop each greedy when a pick covers fewer new train futures")
         ->capture_default_str();
+    c->add_option("--refine", args->refine,
+                  "fixed, speed_fixed: move each element to the mean of the train futures it covers, N iterations")
+        ->capture_default_str();
     c->add_option("--out", args->out, "Report JSON");
     c->add_option("--png", args->png, "Figures: PATH_at<d>m.png for each distance of --at");
     add_dynamic_flags(c, args->flags, /*states_required=*/true);
@@ -958,6 +967,10 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     add_speed_flags(c, args->speed, "");
     add_augment_flags(c, args->augment, "");
     c->add_option("--min-gain", args->min_gain, "Fixed bins: stop when a pick covers fewer new candidates")
+        ->capture_default_str();
+    c->add_option("--refine", args->refine,
+                  "Fixed bins: move each element to the mean of the candidates it covers, N iterations "
+                  "(beyond the paper; the bins then no longer cover every candidate)")
         ->capture_default_str();
     add_dynamic_flags(c, args->flags, /*states_required=*/true);
     c->add_flag("--quiet", args->quiet, "No progress on stderr");

@@ -114,6 +114,7 @@ SetsConfig parse_sets(ObjectReader& r) {
       }
     }
     sp->integer("min_gain", s.speed.min_gain, 1);
+    sp->integer("refine", s.speed.refine, 0);
     // The library's own rules (a spelling it knows, augmentation it can do, min_gain only
     // where it applies), as `covernet trajset speed` checks them.
     const std::optional<trajset::BinFamily> family = trajset::parse_bin_family(s.speed.family);
@@ -123,6 +124,8 @@ SetsConfig parse_sets(ObjectReader& r) {
     o.family = *family;
     o.min_gain = s.speed.min_gain;
     if (const std::string p = o.validate(); !p.empty()) sp->fail("min_gain", p);
+    o.refine_iterations = s.speed.refine;
+    if (const std::string p = o.validate(); !p.empty()) sp->fail("refine", p);
     sp->finish();
   }
   r.numbers("curve_epsilons_m", s.curve_epsilons_m);
@@ -570,11 +573,14 @@ json to_json(const EvaluationConfig& e) {
 }
 
 json to_json(const SpeedSetsConfig& s) {
-  return {{"family", s.family},
-          {"mirror", s.augment.mirror},
-          {"scales", s.augment.scales},
-          {"rotations_deg", s.augment.rotations_deg},
-          {"min_gain", s.min_gain}};
+  json j = {{"family", s.family},
+            {"mirror", s.augment.mirror},
+            {"scales", s.augment.scales},
+            {"rotations_deg", s.augment.rotations_deg},
+            {"min_gain", s.min_gain}};
+  // Written only when on, so that the stage hashes of earlier RUN_DIRs stay valid.
+  if (s.refine > 0) j["refine"] = s.refine;
+  return j;
 }
 
 json to_json(const SetsConfig& s) {

@@ -80,6 +80,7 @@ struct SpeedSetsConfig {
   std::string family = "fixed";   // fixed | hybrid (trajset::BinFamily's spellings)
   trajset::AugmentOptions augment;  // mirror, scales, rotations_deg (none by default)
   std::size_t min_gain = 1;         // fixed bins: stop at picks covering fewer new futures
+  std::size_t refine = 0;           // fixed bins: refine_to_means iterations (0: none)
 };
 
 struct SetsConfig {

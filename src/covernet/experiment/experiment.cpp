@@ -541,6 +541,7 @@ std::vector<double> Experiment::build_speed_set(const SetSpec& spec, const Futur
   o.family = *trajset::parse_bin_family(sp.family);  // checked when the config was read
   o.epsilon_m = spec.epsilon_m;
   o.min_gain = sp.min_gain;
+  o.refine_iterations = sp.refine;
   o.hybrid.dynamic = dynamic_options(spec.epsilon_m, horizon, options_.show_progress);
   o.show_progress = options_.show_progress;
   const trajset::SpeedConditionedSet set =

@@ -12,6 +12,7 @@
 #include "covernet/trajset/distance.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
 #include "covernet/trajset/hybrid_set.hpp"
+#include "covernet/trajset/refine_to_means.hpp"
 #include "covernet/trajset/speed_conditioned_set.hpp"
 
 namespace covernet::trajset {
@@ -52,7 +53,10 @@ GeneralizationRow build_and_measure(const std::string& family, double eps, Futur
     fo.epsilon_m = eps;
     fo.min_gain = options.min_gain;
     fo.show_progress = false;
-    const TrajectorySet set = build.futures.subset(greedy_cover(build.futures, fo).chosen);
+    TrajectorySet set = build.futures.subset(greedy_cover(build.futures, fo).chosen);
+    if (options.refine_iterations > 0 && !set.empty()) {
+      set = refine_to_means(set, build.futures, eps, options.refine_iterations);
+    }
     row.build_seconds = detail::seconds_since(start);
     row.elements = set.size();
     row.mean_elements = static_cast<double>(row.elements);
@@ -65,6 +69,7 @@ GeneralizationRow build_and_measure(const std::string& family, double eps, Futur
     so.family = family == "speed_fixed" ? BinFamily::kFixed : BinFamily::kHybrid;
     so.epsilon_m = eps;
     so.min_gain = family == "speed_fixed" ? options.min_gain : 1;
+    so.refine_iterations = family == "speed_fixed" ? options.refine_iterations : 0;
     so.hybrid.dynamic.model = options.model;
     so.show_progress = false;
     const SpeedConditionedSet set = build_speed_conditioned_set(build.futures, build.speeds, profiles, so);
@@ -122,6 +127,7 @@ std::string GeneralizationOptions::validate() const {
   }
   if (std::string p = speed.validate(); !p.empty()) return "speed." + p;
   if (min_gain == 0) return detail::invalid_field("min_gain", min_gain, "must be >= 1");
+  if (refine_iterations > 100) return detail::invalid_field("refine_iterations", refine_iterations, "must be <= 100");
   if (std::string p = augment.validate(); !p.empty()) return "augment." + p;
   return model.validate();
 }

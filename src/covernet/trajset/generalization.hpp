@@ -36,6 +36,9 @@ struct GeneralizationOptions {
   SpeedConditionedOptions speed;
   // The fixed and speed_fixed families: stop each greedy at this gain (fixed_cover.hpp).
   std::size_t min_gain = 1;
+  // The fixed and speed_fixed families: this many refine_to_means iterations after each
+  // greedy (refine_to_means.hpp; 0: none). <= 100.
+  std::size_t refine_iterations = 0;
   // Transforms of the train futures every family is built from (augment.hpp); the train
   // coverage is still measured on the futures as recorded.
   AugmentOptions augment;

@@ -10,6 +10,7 @@
 #include "covernet/trajset/detail/profile_table.hpp"
 #include "covernet/trajset/detail/support.hpp"
 #include "covernet/trajset/fixed_cover.hpp"
+#include "covernet/trajset/refine_to_means.hpp"
 
 namespace covernet::trajset {
 
@@ -89,6 +90,9 @@ DynamicSet build_bin(const TrajectorySet& candidates, std::span<const float> spe
       chosen = {greedy_cover(mine, fo).chosen.front()};
     }
     set.fixed = mine.subset(chosen);
+    if (options.refine_iterations > 0) {
+      set.fixed = refine_to_means(set.fixed, mine, options.epsilon_m, options.refine_iterations);
+    }
     return set;
   }
   HybridSetOptions ho = options.hybrid;
@@ -191,6 +195,11 @@ std::string SpeedConditionedOptions::validate() const {
   }
   if (min_candidates == 0) return detail::invalid_field("min_candidates", min_candidates, "must be >= 1");
   if (min_gain == 0) return detail::invalid_field("min_gain", min_gain, "must be >= 1");
+  if (refine_iterations > 100) return detail::invalid_field("refine_iterations", refine_iterations, "must be <= 100");
+  if (refine_iterations > 0 && family != BinFamily::kFixed) {
+    return detail::invalid_field("refine_iterations", refine_iterations,
+                                 "applies to fixed bins only (family is hybrid)");
+  }
   if (min_gain > 1 && family != BinFamily::kFixed) {
     return detail::invalid_field("min_gain", min_gain, "applies to fixed bins only (family is hybrid)");
   }

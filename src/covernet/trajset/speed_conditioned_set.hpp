@@ -90,6 +90,10 @@ struct SpeedConditionedOptions {
   // kFixed: each bin's greedy stops when a pick would cover fewer new candidates
   // (fixed_cover.hpp's min_gain; 1: every candidate covered).
   std::size_t min_gain = 1;
+  // kFixed: after each bin's greedy, this many refine_to_means iterations on the bin's
+  // candidates (refine_to_means.hpp: elements move to the mean of what they cover; the
+  // bins then no longer cover every candidate). 0: the greedy covers as they are. <= 100.
+  std::size_t refine_iterations = 0;
   HybridSetOptions hybrid;
   bool show_progress = true;
 
