@@ -4,9 +4,9 @@
 // A training step frees and allocates the same activation and gradient buffers, tens of
 // MB each, every step. With glibc's default settings those blocks go back to the kernel
 // when freed (heap trimming above M_TRIM_THRESHOLD, and mmap'd chunks unmapped), so the
-// next step page-faults and zeroes them again: a fifth of a ResNet-18 step's time was in
-// the kernel, and the whole step took twice as long as with the settings below
-// (`build/bench/train_bench --case resnet18:200 --batch 16`, docs/training.md).
+// next step page-faults and zeroes them again: a ResNet-18 training step took 1.7 times
+// as long as with the settings below (`build/bench/train_bench --case resnet18:200
+// --batch 16 --compare-malloc`, docs/training.md).
 //
 // keep_freed_tensor_memory() sets, through mallopt:
 //   - M_MMAP_THRESHOLD 32 MiB (glibc's largest): blocks up to that come from the heap;
