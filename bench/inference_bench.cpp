@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
   if (!devkit.empty() && fs::exists(fs::path(devkit) / "python-sdk")) devkit = (fs::path(devkit) / "python-sdk").string();
   train::set_compute_threads(threads);
   // As the covernet CLI runs (core/tensor_memory.hpp); the Python side gets the same.
-  const bool kept_memory = !core::environment_tunes_malloc(std::getenv) && core::keep_freed_tensor_memory();
+  const bool kept_memory = core::keep_freed_tensor_memory_unless_environment_tunes_malloc(std::getenv);
   const fs::path dir = fs::temp_directory_path() / ("covernet_inference_bench_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path set = write_set(dir, set_size);

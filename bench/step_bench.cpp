@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
   if (a.size < 32 || a.batch < 1 || a.set_size < 2 || a.steps < 1 || a.warmup < 0) return usage();
   if (!config::parse<config::MixedPrecision>(a.precision) || !config::parse<config::Backbone>(a.backbone)) return usage();
   // As the covernet CLI runs (core/tensor_memory.hpp); the Python side gets the same.
-  const bool kept_memory = !core::environment_tunes_malloc(std::getenv) && core::keep_freed_tensor_memory();
+  const bool kept_memory = core::keep_freed_tensor_memory_unless_environment_tunes_malloc(std::getenv);
   const fs::path dir = fs::temp_directory_path();
   const fs::path set_path = write_random_set(a.set_size, dir);
   std::printf("CoverNet train step: %s at %dx%d, batch %d, set of %d, %s%s, on %s; median of %d steps after %d\n",

@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
   if (compare_malloc && !env_malloc) {
     default_malloc_step = cpp_step_s(cases.front().first, cases.front().second, batch, steps);
   }
-  const bool kept_memory = !env_malloc && core::keep_freed_tensor_memory();
+  const bool kept_memory = core::keep_freed_tensor_memory_unless_environment_tunes_malloc(std::getenv);
   std::cout << (kept_memory ? "freed tensor memory kept (core/tensor_memory.hpp)" : "malloc as the environment sets it")
             << "\n";
   std::cout << "train step, batch " << batch << ", " << threads << " torch threads, median of " << steps

@@ -64,5 +64,20 @@ TEST(TensorMemory, AMallocChosenByTheEnvironmentIsLeftAlone) {
   EXPECT_FALSE(tunes({{"COVERNET_DEFAULT_MALLOC", "0"}}));
 }
 
+TEST(TensorMemory, TheSettingsAreAppliedOnlyWhereTheEnvironmentLeavesMallocAlone) {
+  auto lookup_of = [](const std::map<std::string, std::string>& env) {
+    return [env](const char* name) -> const char* {
+      const auto it = env.find(name);
+      return it == env.end() ? nullptr : it->second.c_str();
+    };
+  };
+  EXPECT_FALSE(keep_freed_tensor_memory_unless_environment_tunes_malloc(lookup_of({{"COVERNET_DEFAULT_MALLOC", "1"}})));
+  EXPECT_FALSE(keep_freed_tensor_memory_unless_environment_tunes_malloc(lookup_of({{"MALLOC_TOP_PAD_", "0"}})));
+#if defined(__GLIBC__)
+  if (kMallocReplaced) GTEST_SKIP() << "malloc is replaced by the sanitizer";
+  EXPECT_TRUE(keep_freed_tensor_memory_unless_environment_tunes_malloc(lookup_of({})));
+#endif
+}
+
 }  // namespace
 }  // namespace covernet::core

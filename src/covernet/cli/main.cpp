@@ -12,7 +12,7 @@
 int main(int argc, char** argv) {
   // Training and inference steps reuse their tensor buffers instead of page-faulting them
   // in again each step (core/tensor_memory.hpp: 2x on a CPU training step).
-  if (!covernet::core::environment_tunes_malloc(std::getenv)) covernet::core::keep_freed_tensor_memory();
+  covernet::core::keep_freed_tensor_memory_unless_environment_tunes_malloc(std::getenv);
   CLI::App app{"covernet: multimodal trajectory prediction with trajectory sets"};
   app.require_subcommand(1);
   covernet::cli::Action action;

@@ -36,4 +36,9 @@ bool environment_tunes_malloc(const std::function<const char*(const char*)>& loo
   return opt_out != nullptr && std::string_view(opt_out) == "1";
 }
 
+bool keep_freed_tensor_memory_unless_environment_tunes_malloc(
+    const std::function<const char*(const char*)>& lookup) {
+  return !environment_tunes_malloc(lookup) && keep_freed_tensor_memory();
+}
+
 }  // namespace covernet::core

@@ -14,9 +14,9 @@
 //   - M_TOP_PAD 64 MiB: the heap grows in steps of at least that.
 // The cost is resident memory: the process keeps up to about 1 GiB it has freed, per
 // malloc arena, for reuse, instead of returning it at once. Peak memory is unchanged.
-// Process-wide and idempotent. The CLI calls it at start unless the environment already
-// tunes malloc (cli/environment.hpp); a library user calls it once before training or
-// inference if they want the same.
+// Process-wide and idempotent. The CLI and the benches call
+// keep_freed_tensor_memory_unless_environment_tunes_malloc(std::getenv) at start; a library
+// user calls one of the two once before training or inference if they want the same.
 
 #include <functional>
 
@@ -37,5 +37,11 @@ inline constexpr const char* kKeepFreedTensorMemoryTunables =
 // MALLOC_TRIM_THRESHOLD_, MALLOC_TOP_PAD_, MALLOC_MMAP_MAX_, or COVERNET_DEFAULT_MALLOC=1
 // (glibc's defaults, unchanged).
 bool environment_tunes_malloc(const std::function<const char*(const char*)>& lookup);
+
+// The rule every covernet program follows: keep_freed_tensor_memory() unless
+// environment_tunes_malloc(lookup). True when the settings were applied (false where the
+// environment chose, or where keep_freed_tensor_memory() returns false).
+bool keep_freed_tensor_memory_unless_environment_tunes_malloc(
+    const std::function<const char*(const char*)>& lookup);
 
 }  // namespace covernet::core

@@ -123,9 +123,11 @@ SetsConfig parse_sets(ObjectReader& r) {
     trajset::SpeedConditionedOptions o;
     o.family = *family;
     o.min_gain = s.speed.min_gain;
-    if (const std::string p = o.validate(); !p.empty()) sp->fail("min_gain", p);
     o.refine_iterations = s.speed.refine;
-    if (const std::string p = o.validate(); !p.empty()) sp->fail("refine", p);
+    // The message starts with the library's field name; the config's is "refine" there.
+    if (const std::string p = o.validate(); !p.empty()) {
+      sp->fail(p.rfind("refine_iterations", 0) == 0 ? "refine" : "min_gain", p);
+    }
     sp->finish();
   }
   r.numbers("curve_epsilons_m", s.curve_epsilons_m);
