@@ -355,10 +355,16 @@ TEST_F(DynamicCli, SpeedConditionedSetBuildsCoversAndExpandsPerBin) {
   const std::string g_args = " --train " + path("f.npy") + " --states " + path("s.npy") + " --test " + path("f.npy") +
                              " --test-states " + path("s.npy") + " --epsilons 2 --families fixed,speed_fixed" +
                              " --speed-edges 4,8 --speed-min-candidates 50 --augment-mirror" + kGrid;
-  const auto g = run("trajset generalization" + g_args);
+  const auto g = run("trajset generalization" + g_args + " --ceiling");
   ASSERT_EQ(g.exit_code, 0) << g.err;
   const json gs = json::parse(g.last_line());
   EXPECT_EQ(gs.at("n_built_from"), 1600);
+  // Tested on its own futures, which are among the candidates: every one is 0 m away.
+  const json ceiling = gs.at("candidate_ceiling");
+  EXPECT_EQ(ceiling.at("all"), json({{"1", 1.0}, {"2", 1.0}, {"4", 1.0}}));
+  EXPECT_EQ(ceiling.at("speed_bin"), json({{"1", 1.0}, {"2", 1.0}, {"4", 1.0}}));
+  EXPECT_EQ(ceiling.at("speed_bins"), 3);
+  EXPECT_FALSE(json::parse(run("trajset generalization" + g_args).last_line()).contains("candidate_ceiling"));
   const json& speed_row = gs.at("rows")[1];
   EXPECT_EQ(speed_row.at("family"), "speed_fixed");
   EXPECT_EQ(speed_row.at("train_coverage"), 1.0);

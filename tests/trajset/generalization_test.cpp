@@ -102,6 +102,64 @@ TEST(HeldOutCoverage, EveryFamilyCoversItsOwnTrainFuturesAndMoreElementsCoverMor
   EXPECT_EQ(self.rows[5].coverage[1], 1.0);  // hybrid at 4 m, within 4 m
 }
 
+TEST(HeldOutCoverage, TheCandidateCeilingByHand) {
+  // Candidates 0 (at 1 m/s) and 3 (at 10 m/s); speed bins [0, 5) and [5, inf), overlap
+  // 0.5: bin 0 is built from the candidates in [0, 5.5), only 0. Test futures 0.5 and 2.6,
+  // both at 1 m/s. Every candidate: 0.5 m and 0.4 m (from 3) away, both within 1 m. Their
+  // bin's candidates: 0.5 m and 2.6 m away, one of two within 1 m, both within 3 m.
+  const TrajectorySet train = on_a_line({0.0f, 3.0f});
+  const TrajectorySet test = on_a_line({0.5f, 2.6f});
+  const std::vector<float> train_speeds{1.0f, 10.0f}, test_speeds{1.0f, 1.0f};
+  GeneralizationOptions o = quiet({"fixed"});
+  o.build_epsilons_m = {1.0};
+  o.at_m = {1.0, 3.0};
+  o.speed.edges_mps = {5.0};
+  o.speed.min_candidates = 1;
+  EXPECT_FALSE(held_out_coverage(train, train_speeds, test, test_speeds, {}, o).ceiling) << "off by default";
+  o.candidate_ceiling = true;
+  GeneralizationReport r = held_out_coverage(train, train_speeds, test, test_speeds, {}, o);
+  ASSERT_TRUE(r.ceiling);
+  EXPECT_EQ(r.ceiling->all, (std::vector<double>{1.0, 1.0}));
+  EXPECT_EQ(r.ceiling->speed_bin, (std::vector<double>{0.5, 1.0}));
+  EXPECT_EQ(r.ceiling->speed_bins, 2u);
+  // An overlap of 5 reaches [0, 10): 10 m/s is still outside (the range is half-open);
+  // one of 5.5 takes it in, and the bin's ceiling becomes the whole one.
+  o.speed.overlap_mps = 5.0;
+  EXPECT_EQ(held_out_coverage(train, train_speeds, test, test_speeds, {}, o).ceiling->speed_bin,
+            (std::vector<double>{0.5, 1.0}));
+  o.speed.overlap_mps = 5.5;
+  EXPECT_EQ(held_out_coverage(train, train_speeds, test, test_speeds, {}, o).ceiling->speed_bin,
+            (std::vector<double>{1.0, 1.0}));
+}
+
+TEST(HeldOutCoverage, NoUnrefinedSetOfCandidatesCoversMoreThanItsCeiling) {
+  const auto train = testing::sampled_with_speeds(600, 5);
+  const auto test = testing::sampled_with_speeds(300, 6);
+  GeneralizationOptions o = quiet({"fixed", "speed_fixed"});
+  o.build_epsilons_m = {0.5, 1.0, 2.0, 4.0};
+  o.at_m = {0.5, 1.0, 2.0, 4.0};
+  o.speed.edges_mps = {4.0, 8.0};
+  o.speed.min_candidates = 50;
+  o.augment.mirror = true;
+  o.candidate_ceiling = true;
+  const GeneralizationReport r =
+      held_out_coverage(train.futures, train.speeds, test.futures, test.speeds, testing::small_grid(), o);
+  ASSERT_TRUE(r.ceiling);
+  for (const GeneralizationRow& row : r.rows) {
+    SCOPED_TRACE(row.family + " at " + std::to_string(row.build_epsilon_m));
+    const std::vector<double>& bound = row.family == "fixed" ? r.ceiling->all : r.ceiling->speed_bin;
+    for (std::size_t i = 0; i < o.at_m.size(); ++i) EXPECT_LE(row.coverage[i], bound[i]) << o.at_m[i];
+  }
+  for (std::size_t i = 0; i < o.at_m.size(); ++i) {
+    EXPECT_LE(r.ceiling->speed_bin[i], r.ceiling->all[i]) << "a bin's candidates are some of all";
+  }
+  // Measured on its own candidates, the ceiling is complete at any distance.
+  const GeneralizationReport self =
+      held_out_coverage(train.futures, train.speeds, train.futures, train.speeds, testing::small_grid(), o);
+  EXPECT_EQ(self.ceiling->all, (std::vector<double>(4, 1.0)));
+  EXPECT_EQ(self.ceiling->speed_bin, (std::vector<double>(4, 1.0)));
+}
+
 TEST(HeldOutCoverage, BadInputIsRefusedNamingWhat) {
   const TrajectorySet a = on_a_line({0.0f, 1.0f});
   const std::vector<float> two(2, 1.0f), one(1, 1.0f);

@@ -596,6 +596,7 @@ struct GeneralizationArgs {
   AugmentOptions augment;
   std::size_t min_gain = 1;
   std::size_t refine = 0;
+  bool ceiling = false;
   bool quiet = false;
 };
 
@@ -635,6 +636,23 @@ void write_generalization_png(const std::string& path, const GeneralizationRepor
     }
     series.push_back(std::move(s));
   }
+  if (r.ceiling && !r.rows.empty()) {  // dashed, across the families' range of sizes
+    double lo = r.rows.front().mean_elements, hi = lo;
+    for (const GeneralizationRow& row : r.rows) {
+      lo = std::min(lo, row.mean_elements);
+      hi = std::max(hi, row.mean_elements);
+    }
+    for (const auto& [label, values] : {std::pair{"every candidate an element", &r.ceiling->all},
+                                        std::pair{"every candidate of the agent's speed bin", &r.ceiling->speed_bin}}) {
+      viz::LineSeries s;
+      s.label = label;
+      s.x = {lo, hi};
+      s.y = {(*values)[at_index], (*values)[at_index]};
+      s.markers = false;
+      s.dashed = true;
+      series.push_back(std::move(s));
+    }
+  }
   viz::LinePlotOptions options;
   const std::string at = format_distance(r.at_m[at_index]);
   options.title = std::string("Held-out coverage at ") + at + " m: " + std::to_string(r.n_test) +
@@ -671,6 +689,7 @@ int run_generalization(const GeneralizationArgs& a) {
   options.augment = a.augment;
   options.min_gain = a.min_gain;
   options.refine_iterations = a.refine;
+  options.candidate_ceiling = a.ceiling;
   options.speed.hybrid.dynamic.min_new_candidates = train.options.min_new_candidates;
   options.speed.hybrid.dynamic.max_profiles = train.options.max_profiles;
   options.show_progress = !a.quiet;
@@ -706,6 +725,17 @@ int run_generalization(const GeneralizationArgs& a) {
                   {"n_profiles_grid", r.n_profiles_grid},
                   {"at_m", r.at_m},
                   {"rows", rows}};
+  if (r.ceiling) {
+    json all = json::object(), speed_bin = json::object();
+    for (std::size_t i = 0; i < r.at_m.size(); ++i) {
+      all[format_distance(r.at_m[i])] = r.ceiling->all[i];
+      speed_bin[format_distance(r.at_m[i])] = r.ceiling->speed_bin[i];
+    }
+    summary["candidate_ceiling"] = {{"all", all},
+                                    {"speed_bin", speed_bin},
+                                    {"speed_bins", r.ceiling->speed_bins},
+                                    {"seconds", r.ceiling->seconds}};
+  }
   if (!a.png.empty()) {
     json pngs = json::array();
     for (std::size_t i = 0; i < r.at_m.size(); ++i) {
@@ -948,6 +978,9 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_option("--refine", args->refine,
                   "fixed, speed_fixed: move each element to the mean of the train futures it covers, N iterations")
         ->capture_default_str();
+    c->add_flag("--ceiling", args->ceiling,
+                "Also the coverage with every candidate an element, and with every candidate of the agent's speed "
+                "bin: what no unrefined fixed or speed_fixed set can exceed");
     c->add_option("--out", args->out, "Report JSON");
     c->add_option("--png", args->png, "Figures: PATH_at<d>m.png for each distance of --at");
     add_dynamic_flags(c, args->flags, /*states_required=*/true);

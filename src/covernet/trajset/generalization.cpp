@@ -114,6 +114,35 @@ GeneralizationRow build_and_measure(const std::string& family, double eps, Futur
   return row;
 }
 
+// CandidateCeiling of the test futures against `build` (header).
+CandidateCeiling candidate_ceiling(Futures build, Futures held_out, const GeneralizationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  CandidateCeiling c;
+  c.all = coverage_at(nearest_elements(build.futures, held_out.futures, Metric::kMax, options.show_progress),
+                      options.at_m);
+  const std::vector<double> edges = speed_bin_edges(build.speeds, options.speed);
+  c.speed_bins = edges.size() + 1;
+  std::vector<std::vector<std::size_t>> tests_of_bin(c.speed_bins);
+  for (std::size_t i = 0; i < held_out.speeds.size(); ++i) {
+    tests_of_bin[static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(),
+                                                           static_cast<double>(held_out.speeds[i])) -
+                                          edges.begin())]
+        .push_back(i);
+  }
+  // A test future whose bin has no candidates stays uncovered (infinity).
+  std::vector<double> nearest(held_out.futures.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t b = 0; b < c.speed_bins; ++b) {
+    const std::vector<std::size_t> members = bin_members(edges, options.speed.overlap_mps, build.speeds, b);
+    if (tests_of_bin[b].empty() || members.empty()) continue;
+    const Nearest n = nearest_elements(build.futures.subset(members), held_out.futures.subset(tests_of_bin[b]),
+                                       Metric::kMax, false);
+    for (std::size_t j = 0; j < tests_of_bin[b].size(); ++j) nearest[tests_of_bin[b][j]] = n.distance_m[j];
+  }
+  c.speed_bin = coverage_at(nearest, options.at_m);
+  c.seconds = detail::seconds_since(start);
+  return c;
+}
+
 }  // namespace
 
 std::string GeneralizationOptions::validate() const {
@@ -176,6 +205,17 @@ GeneralizationReport held_out_coverage(const TrajectorySet& train, std::span<con
         }
         std::cerr << " (" << r.build_seconds << " s)\n";
       }
+    }
+  }
+  if (options.candidate_ceiling) {
+    report.ceiling = candidate_ceiling({build_from, build_speeds}, {test, test_speeds_mps}, options);
+    if (options.show_progress) {
+      std::cerr << "generalization: candidate ceiling (" << build_from.size() << " candidates), held-out";
+      for (std::size_t i = 0; i < options.at_m.size(); ++i) {
+        std::cerr << " " << options.at_m[i] << " m " << report.ceiling->all[i] << " (speed bins "
+                  << report.ceiling->speed_bin[i] << ")";
+      }
+      std::cerr << " (" << report.ceiling->seconds << " s)\n";
     }
   }
   return report;

@@ -14,6 +14,7 @@
 // or a joint hybrid per speed bin, whose elements per agent vary with the agent's speed.
 
 #include <cstddef>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -42,6 +43,9 @@ struct GeneralizationOptions {
   // Transforms of the train futures every family is built from (augment.hpp); the train
   // coverage is still measured on the futures as recorded.
   AugmentOptions augment;
+  // Also measure the candidate ceiling (below): every test future against every
+  // candidate. As costly as nearest_elements of all candidates: off by default.
+  bool candidate_ceiling = false;
   bool show_progress = true;
 
   std::string validate() const;  // empty when usable, else "<field> = <value>: <rule>"
@@ -62,11 +66,26 @@ struct GeneralizationRow {
   double build_seconds = 0.0;
 };
 
+// How much of the held-out gap any set can close that is made of the candidates: the
+// coverage of the test futures when every candidate the sets are built from (the train
+// futures, augmented) is an element. No fixed or speed_fixed set without refinement
+// covers more, since its elements are some of those candidates; a refined, dynamic or
+// hybrid set may. Per GeneralizationOptions::at_m.
+struct CandidateCeiling {
+  std::vector<double> all;  // every candidate, whatever its speed: the fixed family's bound
+  // Each test future against the candidates its own speed bin is built from (the bins of
+  // options.speed for these candidates): the speed_fixed family's bound.
+  std::vector<double> speed_bin;
+  std::size_t speed_bins = 0;
+  double seconds = 0.0;
+};
+
 struct GeneralizationReport {
   std::size_t n_train = 0, n_test = 0, n_profiles_grid = 0;
   std::size_t n_built_from = 0;  // the train futures after augmentation (n_train without)
   std::vector<double> at_m;
   std::vector<GeneralizationRow> rows;  // family by family, epsilons ascending
+  std::optional<CandidateCeiling> ceiling;  // when options.candidate_ceiling
 };
 
 // Throws InputError for invalid options, unknown families, horizons that differ, speeds

@@ -212,6 +212,28 @@ std::string SpeedConditionedOptions::validate() const {
   return "";
 }
 
+std::vector<double> speed_bin_edges(std::span<const float> speeds_mps, const SpeedConditionedOptions& options) {
+  detail::throw_if_invalid("SpeedConditionedOptions", options.validate());
+  if (speeds_mps.empty()) throw InputError("speed-conditioned set: no candidates");
+  return merge_thin_bins(
+      options.quantile_bins > 0 ? quantile_edges(speeds_mps, options.quantile_bins) : options.edges_mps, speeds_mps,
+      std::min(options.min_candidates, speeds_mps.size()));
+}
+
+std::vector<std::size_t> bin_members(std::span<const double> edges_mps, double overlap_mps,
+                                     std::span<const float> speeds_mps, std::size_t bin) {
+  if (bin > edges_mps.size()) {
+    throw InputError("bin_members: bin " + std::to_string(bin) + " of " + std::to_string(edges_mps.size() + 1));
+  }
+  const double lo = (bin == 0 ? 0.0 : edges_mps[bin - 1]) - overlap_mps;
+  const double hi = bin < edges_mps.size() ? edges_mps[bin] + overlap_mps : INFINITY;
+  std::vector<std::size_t> members;
+  for (std::size_t i = 0; i < speeds_mps.size(); ++i) {
+    if (speeds_mps[i] >= lo && speeds_mps[i] < hi) members.push_back(i);
+  }
+  return members;
+}
+
 SpeedConditionedSet build_speed_conditioned_set(const TrajectorySet& candidates, std::span<const float> speeds_mps,
                                                 const std::vector<ControlProfile>& profiles,
                                                 const SpeedConditionedOptions& options) {
@@ -235,20 +257,14 @@ SpeedConditionedSet build_speed_conditioned_set(const TrajectorySet& candidates,
   set.family = options.family;
   set.epsilon_m = options.epsilon_m;
   set.overlap_mps = options.overlap_mps;
-  set.edges_mps = merge_thin_bins(
-      options.quantile_bins > 0 ? quantile_edges(speeds_mps, options.quantile_bins) : options.edges_mps, speeds_mps,
-      std::min(options.min_candidates, candidates.size()));
+  set.edges_mps = speed_bin_edges(speeds_mps, options);
   const std::size_t n_bins = set.edges_mps.size() + 1;
   for (std::size_t b = 0; b < n_bins; ++b) {
-    // The bin's range widened by the overlap: [lo - overlap, hi + overlap).
-    const double lo = (b == 0 ? 0.0 : set.edges_mps[b - 1]) - options.overlap_mps;
-    const double hi = b + 1 < n_bins ? set.edges_mps[b] + options.overlap_mps : INFINITY;
-    std::vector<std::size_t> members;
-    for (std::size_t i = 0; i < speeds_mps.size(); ++i) {
-      if (speeds_mps[i] >= lo && speeds_mps[i] < hi) members.push_back(i);
-    }
+    const std::vector<std::size_t> members = bin_members(set.edges_mps, options.overlap_mps, speeds_mps, b);
     set.bins.push_back(build_bin(candidates, speeds_mps, members, profiles, options));
     if (options.show_progress) {
+      const double lo = (b == 0 ? 0.0 : set.edges_mps[b - 1]) - options.overlap_mps;
+      const double hi = b + 1 < n_bins ? set.edges_mps[b] + options.overlap_mps : INFINITY;
       std::cerr << "speed-conditioned set: bin " << b + 1 << "/" << n_bins << " [" << std::max(lo, 0.0) << ", " << hi
                 << ") m/s: " << members.size() << " candidates -> " << set.bins.back().size() << " elements, "
                 << detail::seconds_since(start) << " s\n";

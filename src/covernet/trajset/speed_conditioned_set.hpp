@@ -100,6 +100,16 @@ struct SpeedConditionedOptions {
   std::string validate() const;  // empty when usable, else "<field> = <value>: <rule>"
 };
 
+// The interior edges build_speed_conditioned_set gives candidates at these speeds:
+// options.edges_mps or the speeds' quantiles, thin bins merged. Speeds as that checks them.
+std::vector<double> speed_bin_edges(std::span<const float> speeds_mps, const SpeedConditionedOptions& options);
+
+// The candidates bin `bin` of a set with these edges is built from, ascending: those whose
+// speed lies in the bin's range widened by overlap_mps on each side, [lo - overlap,
+// hi + overlap).
+std::vector<std::size_t> bin_members(std::span<const double> edges_mps, double overlap_mps,
+                                     std::span<const float> speeds_mps, std::size_t bin);
+
 // Throws InputError for invalid options, a speed count that is not one per candidate,
 // negative or non-finite speeds, non-finite candidates, and no candidates.
 SpeedConditionedSet build_speed_conditioned_set(const TrajectorySet& candidates, std::span<const float> speeds_mps,
