@@ -175,7 +175,10 @@ TEST_F(ExperimentRun, TheReportNamesTheSelectionAndTheEvaluationSplit) {
     const json tc = json::parse(io::read_file(d / "models/covernet_eps8/train_config.json"));  // one run: no seed folder
     EXPECT_EQ(tc.at("data").at("select_split"), "train_val");
     EXPECT_EQ(tc.at("data").at("val_split"), "val");
+    // ... on this machine, as its training stage recorded.
+    EXPECT_EQ(results.at("trained_on").at("train/covernet_eps8"), machine_record());
   }
+  EXPECT_EQ(results.at("machine"), machine_record());
 }
 
 TEST_F(ExperimentRun, PredictionsAreValidSubmissions) {

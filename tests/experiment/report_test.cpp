@@ -14,6 +14,8 @@
 
 #include "../support/pictures.hpp"
 #include "../support/test_paths.hpp"
+#include "covernet/core/machine.hpp"
+#include "covernet/experiment/learned.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/raster/png.hpp"
 #include "covernet/trajset/set_io.hpp"
@@ -323,6 +325,29 @@ TEST_F(WriteReportFigures, IndexHtmlEscapesAndLinksRelatively) {
   }
   EXPECT_NE(html.find("href=\"results.md\""), std::string::npos);
   EXPECT_NE(html.find("href=\"results.json\""), std::string::npos);
+}
+
+// Where a result came from travels with it: the CPU and the libtorch build, and a model
+// trained elsewhere says so.
+TEST_F(WriteReport, TheMachineIsRecordedAndAModelTrainedElsewhereIsNamed) {
+  const core::MachineInfo here = core::this_machine();
+  in_.trained_on = {{"train/covernet", machine_record()},
+                    {"train/mtp", {{"cpu", "Some GPU Host CPU"}, {"logical_cores", 64},
+                                   {"learned_models", "libtorch 2.11.0, CUDA, 8 GPUs visible"}}}};
+  write_report(in_);
+  const json r = json::parse(io::read_file(dir_ / "results.json"));
+  EXPECT_EQ(r.at("machine").at("cpu"), here.cpu);
+  EXPECT_EQ(r.at("machine").at("logical_cores"), here.logical_cores);
+  EXPECT_EQ(r.at("machine").at("learned_models"), learned_models_backend());
+  EXPECT_EQ(r.at("trained_on"), in_.trained_on);
+  const std::string md = io::read_file(dir_ / "results.md");
+  EXPECT_NE(md.find("Written on " + here.cpu + " (" + std::to_string(here.logical_cores) + " logical cores), " +
+                    learned_models_backend() + "."),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("train/mtp ran on Some GPU Host CPU, libtorch 2.11.0, CUDA, 8 GPUs visible."), std::string::npos);
+  EXPECT_EQ(md.find("train/covernet ran on"), std::string::npos) << "trained here: not repeated";
+  EXPECT_NE(io::read_file(dir_ / "index.html").find("train/mtp ran on Some GPU Host CPU"), std::string::npos);
 }
 
 TEST_F(WriteReport, NothingToPlotLeavesThePlotsOut) {

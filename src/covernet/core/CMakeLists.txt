@@ -1,1 +1,1 @@
-covernet_library(core SOURCES progress.cpp safe_name.cpp tensor_memory.cpp)
+covernet_library(core SOURCES machine.cpp progress.cpp safe_name.cpp tensor_memory.cpp)

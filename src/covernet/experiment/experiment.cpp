@@ -829,7 +829,8 @@ void Experiment::stage_train(const ModelEntry& m, const Run& run) {
     return StageOutcome{{best.string(), dir + "/train_config.json"},
                         {{"checkpoint", best.string()},
                          {"epochs_done", t.epochs_done},
-                         {"best_val_min_ade_5", t.best_val_min_ade_5}}};
+                         {"best_val_min_ade_5", t.best_val_min_ade_5},
+                         {"machine", machine_record()}}};
   }, /*collective=*/true);
 }
 
@@ -947,6 +948,11 @@ void Experiment::stage_report() {
       evals[m.name] = r->hash;
     } else {
       in.pending.push_back({m.name, "not run (not selected this time, or not evaluated yet)"});
+    }
+  }
+  for (const auto& [stage, r] : runner_.results()) {
+    if (stage.rfind("train/", 0) == 0 && r.outcome.summary.contains("machine")) {
+      in.trained_on[stage] = r.outcome.summary.at("machine");
     }
   }
   for (const SetSpec& spec : set_specs(config_.sets)) in.sets.push_back(sets_.at(spec.name)->outcome.summary);

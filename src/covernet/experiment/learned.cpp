@@ -5,6 +5,9 @@
 #ifdef COVERNET_EXPERIMENT_WITH_TRAIN
 #include "covernet/train/train.hpp"
 #include "covernet/train/trainer.hpp"
+
+#include <torch/torch.h>
+#include <torch/version.h>
 #endif
 
 namespace covernet::experiment {
@@ -12,6 +15,14 @@ namespace covernet::experiment {
 #ifdef COVERNET_EXPERIMENT_WITH_TRAIN
 
 bool learned_models_available() { return true; }
+
+std::string learned_models_backend() {
+  std::string s = "libtorch " + std::to_string(TORCH_VERSION_MAJOR) + "." + std::to_string(TORCH_VERSION_MINOR) +
+                  "." + std::to_string(TORCH_VERSION_PATCH);
+  if (!torch::cuda::is_available()) return s + ", CPU only";
+  const auto n = torch::cuda::device_count();
+  return s + ", CUDA, " + std::to_string(n) + (n == 1 ? " GPU" : " GPUs") + " visible";
+}
 
 TrainOutcome train_learned_model(const config::TrainConfig& config, const std::filesystem::path& run_dir,
                                  bool resume, bool show_progress, const config::DistributedEnv& distributed) {
@@ -41,6 +52,8 @@ namespace {
 }  // namespace
 
 bool learned_models_available() { return false; }
+
+std::string learned_models_backend() { return "none (built without libtorch)"; }
 
 TrainOutcome train_learned_model(const config::TrainConfig&, const std::filesystem::path& run_dir, bool, bool,
                                  const config::DistributedEnv&) {

@@ -17,6 +17,11 @@ namespace covernet::experiment {
 
 bool learned_models_available();
 
+// The libtorch the learned models run on, for the record of where a result came from:
+// "libtorch 1.13.0, CPU only", "libtorch 2.11.0, CUDA, 1 GPU visible", or "none
+// (built without libtorch)".
+std::string learned_models_backend();
+
 struct TrainOutcome {
   std::filesystem::path best_checkpoint;
   int epochs_done = 0;

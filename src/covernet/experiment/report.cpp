@@ -6,6 +6,8 @@
 #include <map>
 #include <sstream>
 
+#include "covernet/core/machine.hpp"
+#include "covernet/experiment/learned.hpp"
 #include "covernet/geometry/frames.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/predict/submission.hpp"
@@ -21,6 +23,11 @@ namespace covernet::experiment {
 namespace fs = std::filesystem;
 namespace ns = covernet::data::nuscenes;
 using nlohmann::json;
+
+nlohmann::json machine_record() {
+  const core::MachineInfo m = core::this_machine();
+  return {{"cpu", m.cpu}, {"logical_cores", m.logical_cores}, {"learned_models", learned_models_backend()}};
+}
 
 std::vector<Column> table_columns(double hit_distance_m) {
   const std::string d = format_number(hit_distance_m);
@@ -529,6 +536,16 @@ std::vector<std::string> write_report(const ReportInput& in) {
   const std::string table = markdown_table(in.rows, d);
   const std::string sets_table = sets_markdown(in.sets, config.sets.coverage_epsilons_m);
 
+  // Where this report was written, and where the models were trained when that differs.
+  const json machine = machine_record();
+  std::string machine_line = "Written on " + machine.at("cpu").get<std::string>() + " (" +
+                             std::to_string(machine.at("logical_cores").get<unsigned>()) + " logical cores), " +
+                             machine.at("learned_models").get<std::string>() + ".";
+  for (const auto& [stage, trained] : in.trained_on.items()) {
+    if (trained != machine) machine_line += " " + stage + " ran on " + trained.at("cpu").get<std::string>() + ", " +
+                                            trained.at("learned_models").get<std::string>() + ".";
+  }
+
   // results.md
   std::ostringstream md;
   md << "# " << config.name << ": results\n\n"
@@ -539,7 +556,7 @@ std::vector<std::string> write_report(const ReportInput& in) {
      << "m} (some top-5 mode within " << format_number(d) << " m at every point), plus the devkit's MissRateTopK_2 at "
      << "k = 5 and OffRoadRate. [a, b]: the 95 % bootstrap interval over agents of the mean; "
      << "a ± s: the mean and standard deviation over training seeds (training.seeds)."
-     << decoding_sentence(config.evaluation) << "\n\n"
+     << decoding_sentence(config.evaluation) << " " << machine_line << "\n\n"
      << table << "\n";
   for (const auto& [model, why] : in.pending) md << "- " << model << ": " << why << "\n";
   md << "\n## Trajectory sets\n\n" << sets_table << "\n## Figures\n\n";
@@ -563,7 +580,8 @@ std::vector<std::string> write_report(const ReportInput& in) {
   const json results = {{"name", config.name}, {"config", config.source}, {"splits", split_roles_json(config.data)},
                         {"columns", columns},  {"rows", in.rows},         {"pending", pending},
                         {"sets", in.sets},     {"curve", in.curve},       {"data", in.data},
-                        {"figures", figs},     {"evaluation", to_json(config.evaluation)}};
+                        {"figures", figs},     {"evaluation", to_json(config.evaluation)},
+                        {"machine", machine},  {"trained_on", in.trained_on}};
   io::write_text_atomic(in.run_dir / "results.json", results.dump(2) + "\n");
   written.push_back("results.json");
 
@@ -579,7 +597,7 @@ std::vector<std::string> write_report(const ReportInput& in) {
        << "</code>, evaluation on the <b>" << html_escape(config.data.val_split) << "</b> split of the "
        << html_escape(std::string(covernet::config::name(config.data.source))) << " data; "
        << html_escape(selection_sentence(config.data)) << ". Table 1 columns of the paper plus the devkit's MissRate and "
-       << "OffRoadRate." << html_escape(decoding_sentence(config.evaluation))
+       << "OffRoadRate." << html_escape(decoding_sentence(config.evaluation)) << " " << html_escape(machine_line)
        << " Also as <a href=\"results.md\">results.md</a> and <a href=\"results.json\">results.json</a>.</p>\n";
   html << "<h2>Table 1</h2>\n<table><tr>";
   for (const Column& c : table_columns(d)) html << "<th>" << html_escape(c.title) << "</th>";

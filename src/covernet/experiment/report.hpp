@@ -31,9 +31,17 @@ struct ReportInput {
   std::vector<nlohmann::json> sets;  // the set stages' summaries (name, kind, k, file, coverage)
   nlohmann::json curve;              // the curve stage's summary (null when none)
   nlohmann::json data;               // the data and futures stages' summaries
+  // Where each learned model was trained: training stage name -> machine_record() of the
+  // process that ran it (stages run before this record existed are absent).
+  nlohmann::json trained_on = nlohmann::json::object();
   const data::nuscenes::PredictHelper* helper = nullptr;  // example pictures (may be null)
   bool show_progress = true;
 };
+
+// The machine this process runs on, as results.json and the training stages record it:
+// {"cpu", "logical_cores", "learned_models" (learned_models_backend())}. Results from
+// different CPUs differ by more than their seeds' spread (core/machine.hpp).
+nlohmann::json machine_record();
 
 // The column names of results.md in order, and the JSON keys of a row they show.
 struct Column {
