@@ -655,9 +655,10 @@ void write_generalization_png(const std::string& path, const GeneralizationRepor
   }
   viz::LinePlotOptions options;
   const std::string at = format_distance(r.at_m[at_index]);
+  // Short enough for the 800 px width with six-digit counts.
   options.title = std::string("Held-out coverage at ") + at + " m: " + std::to_string(r.n_test) +
-                  " test futures, sets built from " + std::to_string(r.n_train) +
-                  (r.n_built_from != r.n_train ? " (augmented to " + std::to_string(r.n_built_from) + ")" : "");
+                  " futures, sets from " + std::to_string(r.n_train) +
+                  (r.n_built_from != r.n_train ? " (augmented " + std::to_string(r.n_built_from) + ")" : "");
   options.x_label = "elements per agent";
   options.y_label = "fraction of held-out futures within " + at + " m";
   options.legend_at = "lower right";
