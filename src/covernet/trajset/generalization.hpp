@@ -3,8 +3,8 @@
 // futures it has never seen. Every family is built from the train futures, at each of a
 // list of epsilons, and measured on test futures from other scenes or places: coverage
 // at a few distances against the elements an agent gets (the set's size for it). Plotted
-// as coverage versus elements per agent, each family is a curve; the lower-right the
-// better (the Pareto view).
+// as coverage (up) against elements per agent (across), each family is a curve; the
+// further up and to the left, the better (the Pareto view).
 //
 // Families: "fixed" (the greedy cover of the train futures), "dynamic" (pruned control
 // profiles, each test future measured from its own speed), "hybrid" (the joint greedy,
