@@ -24,8 +24,7 @@ void check_output_path(const std::filesystem::path& path, const std::string& fla
 
 void check_pictures_available(const std::string& flag) {
   if (viz::pictures_available()) return;
-  throw InputError(flag + ": this build of covernet has no cairo (COVERNET_WITH_CAIRO), so it draws no pictures; "
-                          "leave out " + flag + " or rebuild with libcairo2-dev");
+  throw InputError(flag + ": " + viz::kNoPicturesReason + "; leave out " + flag + " or rebuild with libcairo2-dev");
 }
 
 }  // namespace covernet::cli

@@ -507,9 +507,8 @@ std::vector<std::string> write_report(const ReportInput& in) {
   std::vector<std::pair<std::string, std::string>> set_pictures;
   // A build without cairo writes the tables and says where the figures went.
   const bool pictures = viz::pictures_available();
-  const std::string no_pictures =
-      "No figures: this build of covernet has no cairo (COVERNET_WITH_CAIRO); rebuild with libcairo2-dev and "
-      "rerun the report stage to draw them.";
+  const std::string no_pictures = std::string("No figures: ") + viz::kNoPicturesReason +
+                                  "; rebuild with libcairo2-dev and rerun the report stage to draw them.";
   if (pictures) fs::create_directories(figures);
 
   if (pictures && write_curve(in.curve, figures / "coverage_curve.png")) {

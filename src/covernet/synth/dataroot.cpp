@@ -171,8 +171,8 @@ std::string SynthOptions::validate() const {
   if (std::string p = map.validate(); !p.empty()) return "map." + p;
   if (std::string p = traffic.validate(); !p.empty()) return "traffic." + p;
   if ((!overview_png.empty() || !overview_dir.empty()) && !viz::pictures_available()) {
-    return "overview pictures were asked for, but this build of covernet has no cairo (COVERNET_WITH_CAIRO); "
-           "leave out the overview options or rebuild with libcairo2-dev";
+    return std::string("overview pictures were asked for, but ") + viz::kNoPicturesReason +
+           "; leave out the overview options or rebuild with libcairo2-dev";
   }
   return {};
 }

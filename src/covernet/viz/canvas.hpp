@@ -59,6 +59,12 @@ struct LegendEntry {
 // callers with optional pictures (the experiment's report) ask first and leave them out.
 bool pictures_available();
 
+// Why a build has no pictures, for every message that refuses or leaves them out (the
+// caller adds what to do instead).
+inline constexpr const char* kNoPicturesReason =
+    "this build of covernet has no cairo (configured with COVERNET_WITH_CAIRO=OFF, or libcairo2-dev was not "
+    "found), so it draws no pictures";
+
 class Canvas {
  public:
   // Throws std::invalid_argument unless 1 <= width, height <= 16384; InputError when the

@@ -11,9 +11,7 @@ namespace covernet::viz {
 
 namespace {
 [[noreturn]] void no_cairo() {
-  throw InputError(
-      "viz: this build of covernet has no cairo (configured with COVERNET_WITH_CAIRO=OFF, or "
-      "libcairo2-dev was not found), so it draws no pictures; install libcairo2-dev and rebuild");
+  throw InputError(std::string("viz: ") + kNoPicturesReason + "; install libcairo2-dev and rebuild");
 }
 }  // namespace
 
