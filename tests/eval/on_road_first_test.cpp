@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <map>
+#include <memory>
 #include <string>
 
 #include "covernet/core/error.hpp"
@@ -161,6 +163,39 @@ TEST(OnRoadFirstPredictor, ConditionsEachPredictionOnItsSamplesMap) {
   EXPECT_EQ(asked["singapore-onenorth"], 2);
   EXPECT_EQ(asked["boston-seaport"], 2);
   EXPECT_THROW(make_on_road_first_predictor(nullptr, lookup), std::invalid_argument);
+}
+
+// The wiring `covernet predict` and the experiment share: every mode asked for when the
+// ranking follows, and the `top` most probable on-road ones kept.
+TEST(OnRoadFirstPredictor, TheWiringAsksForEveryModeAndKeepsTop) {
+  EXPECT_EQ(modes_before_on_road_ranking(true, 5), std::numeric_limits<int>::max());
+  EXPECT_EQ(modes_before_on_road_ranking(false, 5), 5);
+  const LeftOfTenMetres area;
+  int asked = 0;
+  const DrivableAreaLookup lookup = [&](const std::string&) -> const DrivableArea* {
+    ++asked;
+    return &area;
+  };
+  auto inner = std::make_unique<FixedPredictor>(prediction({kOff, kOnA, kOff2, kOnB, kOnC}, {0.4, 0.25, 0.15, 0.12, 0.08}));
+  const predict::Predictor* raw = inner.get();
+  auto same = with_on_road_ranking(std::move(inner), /*on_road_first=*/false, 2, lookup);
+  EXPECT_EQ(same.get(), raw) << "off: the predictor itself";
+  data::AgentSample s;
+  s.instance_token = std::string("a"), s.sample_token = std::string("b");
+  s.map_name = std::string("m");
+  EXPECT_EQ(same->predict(s).num_modes(), 5u);
+  EXPECT_EQ(asked, 0);
+  const auto ranked = with_on_road_ranking(std::move(same), /*on_road_first=*/true, 2, lookup);
+  const predict::Prediction p = ranked->predict(s);
+  // The two most probable on-road modes, renormalised: kOnA (0.25) and kOnB (0.12).
+  ASSERT_EQ(p.num_modes(), 2u);
+  EXPECT_EQ(p.modes[0], kOnA);
+  EXPECT_EQ(p.modes[1], kOnB);
+  EXPECT_NEAR(p.probabilities[0], 0.25 / 0.37, 1e-12);
+  EXPECT_NEAR(p.probabilities[1], 0.12 / 0.37, 1e-12);
+  EXPECT_EQ(asked, 1);
+  EXPECT_THROW(with_on_road_ranking(std::make_unique<FixedPredictor>(prediction({kOnA}, {1.0})), true, 0, lookup),
+               std::invalid_argument);
 }
 
 }  // namespace

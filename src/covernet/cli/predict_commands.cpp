@@ -78,16 +78,12 @@ int run_predict(const PredictArgs& a) {
 #ifdef COVERNET_CLI_TRAIN
   // With --on-road-first every mode reaches the drivable-area test; --top is kept after it.
   if (learned) {
-    predictor = train::load_predictor(a.model, tables, a.on_road_first ? std::numeric_limits<int>::max() : a.top,
-                                      a.device);
+    predictor =
+        train::load_predictor(a.model, tables, eval::modes_before_on_road_ranking(a.on_road_first, a.top), a.device);
   }
 #endif
   eval::DrivableAreaCache areas(a.dataroot, "leave out --on-road-first");
-  if (a.on_road_first) {
-    eval::OnRoadFirstOptions on_road;
-    on_road.keep = static_cast<std::size_t>(a.top);
-    predictor = eval::make_on_road_first_predictor(std::move(predictor), areas.lookup(), on_road);
-  }
+  predictor = eval::with_on_road_ranking(std::move(predictor), a.on_road_first, a.top, areas.lookup());
   const ns::PredictHelper helper(tables);
   const ns::PredictionSplit split = ns::load_prediction_split(a.dataroot, a.split);
   // Every agent of the split (the challenge's splits hold only agents with a full future),

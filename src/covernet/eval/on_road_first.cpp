@@ -1,7 +1,9 @@
 #include "covernet/eval/on_road_first.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -98,6 +100,19 @@ std::unique_ptr<predict::Predictor> make_on_road_first_predictor(std::unique_ptr
                                                                  DrivableAreaLookup areas,
                                                                  OnRoadFirstOptions options) {
   return std::make_unique<OnRoadFirstPredictor>(std::move(inner), std::move(areas), std::move(options));
+}
+
+int modes_before_on_road_ranking(bool on_road_first, int top) {
+  return on_road_first ? std::numeric_limits<int>::max() : top;
+}
+
+std::unique_ptr<predict::Predictor> with_on_road_ranking(std::unique_ptr<predict::Predictor> inner,
+                                                         bool on_road_first, int top, DrivableAreaLookup areas) {
+  if (!on_road_first) return inner;
+  if (top < 1) throw std::invalid_argument("with_on_road_ranking: top = " + std::to_string(top) + ", must be >= 1");
+  OnRoadFirstOptions options;
+  options.keep = static_cast<std::size_t>(top);
+  return make_on_road_first_predictor(std::move(inner), std::move(areas), options);
 }
 
 }  // namespace covernet::eval

@@ -57,4 +57,14 @@ std::unique_ptr<predict::Predictor> make_on_road_first_predictor(std::unique_ptr
                                                                  DrivableAreaLookup areas,
                                                                  OnRoadFirstOptions options = {});
 
+// The one wiring of on-road ranking, for `covernet predict --on-road-first` and the
+// experiment's evaluation.on_road_first: a learned model is asked for
+// modes_before_on_road_ranking(on_road_first, top) modes (all of them when the ranking
+// follows, so that the drivable area chooses among the whole set, else `top`), and
+// with_on_road_ranking then keeps the `top` most probable on-road ones (`inner` itself
+// when !on_road_first). `top` >= 1.
+int modes_before_on_road_ranking(bool on_road_first, int top);
+std::unique_ptr<predict::Predictor> with_on_road_ranking(std::unique_ptr<predict::Predictor> inner,
+                                                         bool on_road_first, int top, DrivableAreaLookup areas);
+
 }  // namespace covernet::eval

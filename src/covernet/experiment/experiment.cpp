@@ -839,7 +839,7 @@ void Experiment::stage_train(const ModelEntry& m, const Run& run) {
 std::unique_ptr<predict::Predictor> Experiment::predictor_of(const ModelEntry& m, const Run& run) {
   if (!m.learned()) return predict::make_physics_predictor(std::string(config::name(m.kind)));
   const auto& t = runner_.results().at("train/" + m.name + run_suffix(run));
-  const int top = config_.evaluation.on_road_first ? std::numeric_limits<int>::max() : config_.evaluation.top_modes;
+  const int top = eval::modes_before_on_road_ranking(config_.evaluation.on_road_first, config_.evaluation.top_modes);
   return load_learned_predictor(run_dir() / t.outcome.summary.at("checkpoint").get<std::string>(), tables(), top,
                                 m.training.device);
 }
@@ -853,11 +853,7 @@ void Experiment::stage_eval(const ModelEntry& m, const Run& run) {
     fs::create_directories(run_dir() / dir);
     eval::DrivableAreaCache areas(data_.dataroot, "set evaluation.off_road to false");
     std::unique_ptr<predict::Predictor> predictor = predictor_of(m, run);
-    if (ev.on_road_first) {
-      eval::OnRoadFirstOptions on_road;
-      on_road.keep = static_cast<std::size_t>(ev.top_modes);
-      predictor = eval::make_on_road_first_predictor(std::move(predictor), areas.lookup(), on_road);
-    }
+    predictor = eval::with_on_road_ranking(std::move(predictor), ev.on_road_first, ev.top_modes, areas.lookup());
     const auto tokens =
         even_spread(ns::load_prediction_split(data_.dataroot, data_.val_split, config_.data.splits).tokens,
                     ev.max_samples);
