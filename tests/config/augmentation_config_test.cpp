@@ -1,7 +1,7 @@
 #include "covernet/config/augmentation_config.hpp"
 
 #include <gtest/gtest.h>
-
+#include "../support/input_error.hpp"
 #include "covernet/config/train_config.hpp"
 #include "covernet/core/error.hpp"
 
@@ -15,12 +15,7 @@ json minimal() {
 }
 
 std::string error_of(const json& j) {
-  try {
-    parse_train_config(j, "cfg.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { parse_train_config(j, "cfg.json"); });
 }
 
 TEST(AugmentationConfig, DefaultsAreAllOffAndLeaveTheConfigAsItWas) {

@@ -4,6 +4,7 @@
 
 #include <map>
 
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 
 namespace covernet::config {
@@ -17,12 +18,7 @@ EnvironmentLookup env(std::map<std::string, std::string> vars) {
 }
 
 std::string error_of(std::map<std::string, std::string> vars) {
-  try {
-    parse_distributed_env(env(std::move(vars)));
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return testing::input_error_of([&] { parse_distributed_env(env(std::move(vars))); }, "no error");
 }
 
 TEST(DistributedEnv, NoVariablesIsOneProcess) {

@@ -1,5 +1,5 @@
 #include <gtest/gtest.h>
-
+#include "../support/input_error.hpp"
 #include "covernet/config/init_config.hpp"
 #include "covernet/config/train_config.hpp"
 #include "covernet/core/error.hpp"
@@ -14,12 +14,7 @@ json with_init(const json& init) {
 }
 
 std::string error_of(const json& j) {
-  try {
-    parse_train_config(j, "cfg.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { parse_train_config(j, "cfg.json"); });
 }
 
 TEST(InitConfig, AbsentMeansRandomWeightsAndStaysOutOfTheJson) {

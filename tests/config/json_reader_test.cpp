@@ -4,6 +4,8 @@
 
 #include <limits>
 
+#include "../support/input_error.hpp"
+
 namespace covernet::config {
 namespace {
 
@@ -11,12 +13,7 @@ using nlohmann::json;
 
 template <typename F>
 std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return testing::input_error_of([&] { f(); }, "no error");
 }
 
 TEST(JoinPath, DotsFieldsAndAppendsIndices) {

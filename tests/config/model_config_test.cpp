@@ -1,19 +1,14 @@
 #include "covernet/config/model_config.hpp"
 
 #include <gtest/gtest.h>
-
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 
 namespace covernet::config {
 namespace {
 
 std::string error_of(const nlohmann::json& j) {
-  try {
-    parse_model_config(j, "cfg.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return testing::input_error_of([&] { parse_model_config(j, "cfg.json"); }, "no error");
 }
 
 TEST(ModelConfig, JsonRoundTripAndStrictParsing) {

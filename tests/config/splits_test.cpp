@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "../support/input_error.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 
@@ -23,12 +24,7 @@ DerivedSplits read(const json& data) {
 }
 
 std::string error_of(const json& data) {
-  try {
-    read(data);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return testing::input_error_of([&] { read(data); }, "(no error)");
 }
 
 const json kMini = json::parse(R"({"splits": {

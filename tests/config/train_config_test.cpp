@@ -1,5 +1,5 @@
 #include <gtest/gtest.h>
-
+#include "../support/input_error.hpp"
 #include "covernet/config/train_config.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
@@ -11,12 +11,7 @@ namespace {
 using nlohmann::json;
 
 std::string error_of(const json& j) {
-  try {
-    parse_train_config(j, "cfg.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { parse_train_config(j, "cfg.json"); });
 }
 
 // The smallest config: a model and a dataroot; the raster defaults (500 x 500) match the

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "../support/input_error.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
@@ -26,12 +27,7 @@ std::vector<std::string> tokens_of(std::string_view json) {
 
 std::string error_of(std::string_view json,
                      const std::function<void(const FlatRecord&)>& f = [](const FlatRecord&) {}) {
-  try {
-    parse_json_records(json, "dir/t.json", "thing", f);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return testing::input_error_of([&] { parse_json_records(json, "dir/t.json", "thing", f); }, "(no error)");
 }
 
 TEST(JsonRecords, ReadsFlatRecordsAndSkipsNestedValues) {

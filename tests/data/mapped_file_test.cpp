@@ -7,6 +7,7 @@
 
 #include <string>
 
+#include "../support/input_error.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/data/nuscenes/detail/json_records.hpp"
@@ -28,12 +29,7 @@ std::string many_records(std::size_t n) {
 }
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return testing::input_error_of([&] { f(); }, "(no error)");
 }
 
 void* sigbus_handler_now() {

@@ -15,6 +15,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "../support/input_error.hpp"
 #include "../io/mutation_fuzz.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
@@ -41,12 +42,7 @@ void write_text(const fs::path& path, const std::string& text) {
 }
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return testing::input_error_of([&] { f(); }, "(no error)");
 }
 
 // What a loaded dataroot must give a model: finite values only (NaN -> 0 + a flag).

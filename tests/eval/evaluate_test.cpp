@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "../support/input_error.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/data/nuscenes/map_expansion.hpp"
@@ -41,12 +42,7 @@ GroundTruthByToken truth_along_x(const std::vector<std::string>& instances) {
 }
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { f(); });
 }
 
 TEST(Evaluate, HandComputedAggregation) {

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/data/nuscenes/split.hpp"
 #include "covernet/io/atomic_file.hpp"
@@ -20,12 +21,7 @@ json minimal() {
 
 // The message of the InputError that parsing `j` throws ("" when it parses).
 std::string error_of(const json& j) {
-  try {
-    parse_experiment_config(j, "cfg.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { parse_experiment_config(j, "cfg.json"); });
 }
 
 TEST(ExperimentConfig, MinimalHasTheDocumentedDefaults) {

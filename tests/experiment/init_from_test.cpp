@@ -5,6 +5,7 @@
 
 #include <set>
 
+#include "../support/input_error.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/experiment/config.hpp"
@@ -29,12 +30,7 @@ json study() {
 }
 
 std::string error_of(const json& j) {
-  try {
-    parse_experiment_config(j, "cfg.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { parse_experiment_config(j, "cfg.json"); });
 }
 
 TEST(InitFrom, AFineTuneStartsFromTheOtherEntrysBestCheckpoint) {

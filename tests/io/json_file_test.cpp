@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "../support/input_error.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 
@@ -14,12 +15,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 std::string error_of(const std::string& text, const std::string& where = "cfg.json") {
-  try {
-    parse_json_text(text, where);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { parse_json_text(text, where); });
 }
 
 TEST(JsonFile, NestingIsCountedOutsideStringsOnly) {

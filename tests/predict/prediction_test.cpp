@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 
 namespace covernet::predict {
@@ -26,12 +27,7 @@ Prediction make(std::size_t modes, std::size_t t = 12) {
 // The message of the InputError that `f` throws ("" when it throws none).
 template <class F>
 std::string error_of(F f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { f(); });
 }
 
 TEST(Prediction, TokenJoinsInstanceAndSample) { EXPECT_EQ(make(1).token(), "inst_samp"); }

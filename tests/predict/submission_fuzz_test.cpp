@@ -8,6 +8,7 @@
 
 #include <cmath>
 
+#include "../support/input_error.hpp"
 #include "../io/mutation_fuzz.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/predict/submission.hpp"
@@ -31,12 +32,7 @@ Prediction prediction(const std::string& instance, int modes, double x0) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_submission(text, "sub.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return testing::input_error_of([&] { parse_submission(text, "sub.json"); }, "(no error)");
 }
 
 TEST(SubmissionFuzz, MutationsParseOrFailCleanly) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "../support/input_error.hpp"
 #include "../support/test_paths.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
@@ -45,12 +46,7 @@ std::string modes(int m, const std::string& mode = points(12)) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_submission(text, "sub.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { parse_submission(text, "sub.json"); });
 }
 
 TEST(Submission, RoundTripIsExact) {

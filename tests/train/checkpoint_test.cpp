@@ -7,6 +7,7 @@
 
 #include <torch/torch.h>
 
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "../support/test_paths.hpp"
@@ -17,12 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { f(); });
 }
 
 TEST(Crc32, MatchesTheStandardCheckValue) {

@@ -2,18 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 
 namespace covernet::train {
 namespace {
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { f(); });
 }
 
 TEST(ResolveDevice, CpuAutoAndWhatThisProcessSees) {

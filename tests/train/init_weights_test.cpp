@@ -8,6 +8,7 @@
 
 #include <map>
 
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/io/json_file.hpp"
@@ -105,12 +106,7 @@ config::InitConfig init_from(const fs::path& checkpoint) {
 }
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { f(); });
 }
 
 TEST(InitWeights, ReadsACheckpointsTensorsByName) {

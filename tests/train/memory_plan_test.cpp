@@ -1,7 +1,7 @@
 #include "covernet/train/memory_plan.hpp"
 
 #include <gtest/gtest.h>
-
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/model/activation_memory.hpp"
 #include "covernet/train/loader.hpp"
@@ -10,12 +10,7 @@ namespace covernet::train {
 namespace {
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { f(); });
 }
 
 TEST(AvailableMemory, ReadsMemAvailableAndCgroupLimits) {

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../support/input_error.hpp"
 #include "covernet/core/error.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/train/checkpoint.hpp"
@@ -65,12 +66,7 @@ void expect_bitwise_equal(const std::vector<torch::Tensor>& a, const std::vector
 }
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::input_error_of([&] { f(); });
 }
 
 TEST(Trainer, WritesLogBestAndLastWithValidationMetrics) {
