@@ -66,6 +66,13 @@ TEST(SpeedConditionedSet, AnAgentGetsTheBinOfItsSpeedWithEdgesInTheUpperBin) {
   EXPECT_EQ(set.materialise(7.0).size(), 3u);
   EXPECT_THROW(set.bin_index(-0.5), InputError);
   EXPECT_THROW(set.bin_index(std::nan("")), InputError);
+  // The rule itself, as the builder and the candidate ceiling use it.
+  const std::vector<double> edges{1.0, 4.0};
+  EXPECT_EQ(bin_of_speed(edges, 0.5), 0u);
+  EXPECT_EQ(bin_of_speed(edges, 1.0), 1u);
+  EXPECT_EQ(bin_of_speed(edges, 3.999), 1u);
+  EXPECT_EQ(bin_of_speed(edges, 4.0), 2u);
+  EXPECT_EQ(bin_of_speed({}, 7.0), 0u) << "one bin";
 }
 
 TEST(SpeedConditionedSet, PaddedMaterialisationRepeatsElementZeroAndCountsTheRealOnes) {

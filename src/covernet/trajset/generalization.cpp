@@ -123,12 +123,7 @@ CandidateCeiling candidate_ceiling(Futures build, Futures held_out, const Genera
   const std::vector<double> edges = speed_bin_edges(build.speeds, options.speed);
   c.speed_bins = edges.size() + 1;
   std::vector<std::vector<std::size_t>> tests_of_bin(c.speed_bins);
-  for (std::size_t i = 0; i < held_out.speeds.size(); ++i) {
-    tests_of_bin[static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(),
-                                                           static_cast<double>(held_out.speeds[i])) -
-                                          edges.begin())]
-        .push_back(i);
-  }
+  for (std::size_t i = 0; i < held_out.speeds.size(); ++i) tests_of_bin[bin_of_speed(edges, held_out.speeds[i])].push_back(i);
   // A test future whose bin has no candidates stays uncovered (infinity).
   std::vector<double> nearest(held_out.futures.size(), std::numeric_limits<double>::infinity());
   for (std::size_t b = 0; b < c.speed_bins; ++b) {

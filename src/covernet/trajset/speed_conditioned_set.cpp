@@ -40,11 +40,6 @@ std::vector<double> quantile_edges(std::span<const float> speeds, std::size_t n)
   return edges;
 }
 
-// Index of the bin holding v among interior edges: the number of edges <= v.
-std::size_t bin_of(const std::vector<double>& edges, double v) {
-  return static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(), v) - edges.begin());
-}
-
 // Drops edges until every bin's own range holds at least min_count of `speeds`: sweeping
 // up from 0 m/s, a thin bin joins the next faster one until together they hold enough;
 // a thin remainder at the top joins the bin below it. (Merging each thin bin into its
@@ -52,7 +47,7 @@ std::size_t bin_of(const std::vector<double>& edges, double v) {
 std::vector<double> merge_thin_bins(const std::vector<double>& edges, std::span<const float> speeds,
                                     std::size_t min_count) {
   std::vector<std::size_t> counts(edges.size() + 1, 0);
-  for (float v : speeds) ++counts[bin_of(edges, v)];
+  for (float v : speeds) ++counts[bin_of_speed(edges, v)];
   std::vector<double> kept;
   std::size_t pending = 0;  // candidates of the bin being gathered
   for (std::size_t b = 0; b < counts.size(); ++b) {
@@ -144,7 +139,7 @@ std::string SpeedConditionedSet::validate() const {
 
 std::size_t SpeedConditionedSet::bin_index(double speed_mps) const {
   detail::check_speed(speed_mps);
-  return bin_of(edges_mps, static_cast<float>(speed_mps));
+  return bin_of_speed(edges_mps, static_cast<float>(speed_mps));
 }
 
 std::size_t SpeedConditionedSet::max_size() const {
@@ -218,6 +213,10 @@ std::vector<double> speed_bin_edges(std::span<const float> speeds_mps, const Spe
   return merge_thin_bins(
       options.quantile_bins > 0 ? quantile_edges(speeds_mps, options.quantile_bins) : options.edges_mps, speeds_mps,
       std::min(options.min_candidates, speeds_mps.size()));
+}
+
+std::size_t bin_of_speed(std::span<const double> edges_mps, double speed_mps) {
+  return static_cast<std::size_t>(std::upper_bound(edges_mps.begin(), edges_mps.end(), speed_mps) - edges_mps.begin());
 }
 
 std::vector<std::size_t> bin_members(std::span<const double> edges_mps, double overlap_mps,

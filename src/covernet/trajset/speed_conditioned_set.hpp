@@ -104,6 +104,11 @@ struct SpeedConditionedOptions {
 // options.edges_mps or the speeds' quantiles, thin bins merged. Speeds as that checks them.
 std::vector<double> speed_bin_edges(std::span<const float> speeds_mps, const SpeedConditionedOptions& options);
 
+// The bin holding `speed_mps` among these interior edges: the number of edges <= it (an
+// edge belongs to the bin above it). No checks: SpeedConditionedSet::bin_index checks the
+// speed and rounds it to float32 first, as every reader of a set does.
+std::size_t bin_of_speed(std::span<const double> edges_mps, double speed_mps);
+
 // The candidates bin `bin` of a set with these edges is built from, ascending: those whose
 // speed lies in the bin's range widened by overlap_mps on each side, [lo - overlap,
 // hi + overlap).
