@@ -245,8 +245,8 @@ void joint_hybrid_section(const std::vector<std::size_t>& sizes) {
     const auto t0 = std::chrono::steady_clock::now();
     const detail::ProfileTable table(model, profiles, speeds);
     std::printf("profile table %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    std::printf("%8s %9s | %8s %8s %9s | %8s %8s %9s | %8s %9s\n", "epsilon", "relation", "joint K", "of dyn",
-                "joint s", "paper K", "of dyn", "paper s", "fixed K", "fixed s");
+    std::printf("%8s %9s | %8s %8s %9s | %8s %8s | %8s %8s %9s | %8s %9s\n", "epsilon", "relation", "joint K",
+                "of dyn", "joint s", "pruned K", "prune s", "paper K", "of dyn", "paper s", "fixed K", "fixed s");
     for (double eps : {2.0, 4.0}) {
       const detail::CoverRelation relation = detail::profile_cover_relation(table, sampled.futures, speeds, eps, false);
       DynamicCoverOptions options;
@@ -256,6 +256,11 @@ void joint_hybrid_section(const std::vector<std::size_t>& sizes) {
       const detail::NeighborIndex index(sampled.futures, eps);
       const detail::JointCoverResult joint = detail::joint_greedy_cover(relation, index, options);
       const double joint_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      // The reverse delete the hybrid builder runs by default (HybridSetOptions::drop_redundant).
+      detail::JointCoverResult pruned = joint;
+      start = std::chrono::steady_clock::now();
+      detail::drop_redundant_picks(relation, index, pruned);
+      const double prune_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       start = std::chrono::steady_clock::now();
       const DynamicCoverResult cover = detail::greedy_profile_cover(relation, options);
       std::vector<std::size_t> left;
@@ -268,9 +273,9 @@ void joint_hybrid_section(const std::vector<std::size_t>& sizes) {
       const FixedCoverResult leftovers = greedy_cover(sampled.futures.subset(left), fixed);
       const double paper_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const FixedCoverResult all_fixed = greedy_cover(sampled.futures, fixed);
-      std::printf("%8.1f %8.2fs | %8zu %8zu %8.2fs | %8zu %8zu %8.2fs | %8zu %8.2fs\n", eps, relation.seconds,
-                  joint.profiles.size() + joint.fixed.size(), joint.profiles.size(), joint_s,
-                  cover.chosen.size() + leftovers.chosen.size(), cover.chosen.size(), paper_s,
+      std::printf("%8.1f %8.2fs | %8zu %8zu %8.2fs | %8zu %7.2fs | %8zu %8zu %8.2fs | %8zu %8.2fs\n", eps,
+                  relation.seconds, joint.profiles.size() + joint.fixed.size(), joint.profiles.size(), joint_s,
+                  pruned.picks.size(), prune_s, cover.chosen.size() + leftovers.chosen.size(), cover.chosen.size(), paper_s,
                   all_fixed.chosen.size(), all_fixed.seconds);
     }
   }

@@ -386,6 +386,15 @@ TEST_F(DynamicCli, CurveWithStatesAddsHybridAndWritesAPlot) {
     EXPECT_EQ(curve.at("joint")[e], curve.at("joint_dynamic")[e].get<std::size_t>() +
                                         curve.at("joint_fixed")[e].get<std::size_t>());
   }
+  // --keep-redundant: the raw greedy, which is the kept picks plus the dropped ones.
+  const auto raw = run("trajset curve" + inputs() + " --epsilons 2,4" + kGrid + " --keep-redundant --quiet");
+  ASSERT_EQ(raw.exit_code, 0) << raw.err;
+  const json raw_curve = json::parse(raw.last_line());
+  for (std::size_t e = 0; e < 2; ++e) {
+    EXPECT_EQ(raw_curve.at("joint_dropped")[e], 0);
+    EXPECT_EQ(raw_curve.at("joint")[e], curve.at("joint")[e].get<std::size_t>() +
+                                            curve.at("joint_dropped")[e].get<std::size_t>());
+  }
   // The fixed numbers are those of the fixed-only curve.
   const auto f = run("trajset curve --candidates " + path("f.npy") + " --epsilons 2,4 --quiet");
   ASSERT_EQ(f.exit_code, 0) << f.err;

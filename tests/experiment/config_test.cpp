@@ -38,6 +38,7 @@ TEST(ExperimentConfig, MinimalHasTheDocumentedDefaults) {
   EXPECT_DOUBLE_EQ(c.data.select_fraction, 0.2);
   EXPECT_FALSE(c.data.allow_selection_on_eval_split);
   EXPECT_EQ(c.sets.fixed_epsilons_m, (std::vector<double>{2, 4, 8}));
+  EXPECT_FALSE(c.sets.hybrid_keep_redundant);  // joint hybrids drop redundant picks
   EXPECT_EQ(c.evaluation.hit_k_max, 15);
   EXPECT_EQ(c.evaluation.top_modes, 25);
   EXPECT_FALSE(c.evaluation.on_road_first);  // the paper's protocol
@@ -102,6 +103,7 @@ TEST(ExperimentConfig, ErrorsNameTheFileAndTheField) {
       {R"({"sets": {"fixed_epsilons_m": [2, -1]}})", "sets.fixed_epsilons_m[1]: -1 must be > 0"},
       {R"({"sets": {"fixed_epsilons_m": [2, 2]}})", "sets.fixed_epsilons_m[1]: 2 is listed twice"},
       {R"({"sets": {"fixed_sizes": [0]}})", "sets.fixed_sizes[0]"},
+      {R"({"sets": {"hybrid_keep_redundant": 1}})", "cfg.json: sets.hybrid_keep_redundant: expected true or false, got 1"},
       {R"({"evaluation": {"top_modes": 30}})", "evaluation.top_modes: 30 must be <= 25"},
       {R"({"evaluation": {"hit_k_max": 20, "top_modes": 10}})", "evaluation.hit_k_max: 20 must be <= top_modes"},
       {R"({"evaluation": {"on_road_first": true, "off_road": false}})", "evaluation.on_road_first: needs \"off_road\": true"},

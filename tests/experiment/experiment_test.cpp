@@ -255,6 +255,29 @@ TEST_F(ExperimentRun, OnRoadFirstRanksEveryModelsOnRoadModesFirst) {
   fs::remove_all(d);
 }
 
+// sets.hybrid_keep_redundant: the hybrid set and the curve are built again with the joint
+// greedy's redundant picks kept, so they are never smaller; no other set is touched.
+TEST_F(ExperimentRun, KeepingRedundantPicksRebuildsOnlyTheHybridSetAndTheCurve) {
+  const fs::path d = testing::temp_dir("experiment_keep_redundant");
+  fs::copy(*dir_, d, fs::copy_options::recursive);
+  json j = testing::tiny_experiment_config(built_with_training());
+  j["sets"]["hybrid_keep_redundant"] = true;
+  const json summary = run_experiment(parse_experiment_config(j, "tiny.json"), options_for(d)).summary;
+  EXPECT_EQ(stages_that(summary, "ran"), (std::set<std::string>{"set/hybrid_eps4", "curve", "report"}));
+  const auto done = [](const fs::path& run, const std::string& stage) {
+    return json::parse(io::read_file(run / "stages" / (stage + ".done.json"))).at("summary");
+  };
+  const json kept = done(d, "set.hybrid_eps4"), dropped = done(*dir_, "set.hybrid_eps4");
+  EXPECT_GE(kept.at("k").get<std::size_t>(), dropped.at("k").get<std::size_t>());
+  EXPECT_EQ(trajset::read_dynamic_set(d / "sets" / "hybrid_eps4.json").size(), kept.at("k").get<std::size_t>());
+  const json curve_kept = done(d, "curve"), curve_dropped = done(*dir_, "curve");
+  for (std::size_t e = 0; e < curve_kept.at("joint").size(); ++e) {
+    EXPECT_GE(curve_kept.at("joint")[e].get<std::size_t>(), curve_dropped.at("joint")[e].get<std::size_t>());
+    EXPECT_EQ(curve_kept.at("fixed")[e], curve_dropped.at("fixed")[e]);
+  }
+  fs::remove_all(d);
+}
+
 // A finished study's train or val futures and their speeds (RUN_DIR/sets/<prefix>_*.npy).
 std::pair<trajset::TrajectorySet, std::vector<float>> study_futures(const fs::path& run_dir, const std::string& prefix) {
   const io::NpyArray<float> states = io::read_npy_f32(run_dir / "sets" / (prefix + "_states.npy"));

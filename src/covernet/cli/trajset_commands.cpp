@@ -360,6 +360,7 @@ struct HybridArgs {
   DynamicFlags flags;
   bool uncovered_only = false;
   bool allow_larger = false;
+  bool keep_redundant = false;
   bool quiet = false;
 };
 
@@ -375,6 +376,7 @@ int run_hybrid(const HybridArgs& a) {
   if (!order) throw InputError("--order " + a.order + ": must be joint or profiles-first");
   options.order = *order;
   options.never_larger = !a.allow_larger;
+  options.drop_redundant = !a.keep_redundant;
   const HybridSetResult result = build_hybrid_set(in.candidates, in.speeds, in.profiles, options);
   write_dynamic_set(a.out, result.set);
   const std::size_t n = in.candidates.size();
@@ -459,6 +461,7 @@ struct SpeedArgs {
   std::size_t min_gain = 1;
   std::size_t refine = 0;
   bool allow_larger = false;
+  bool keep_redundant = false;
   bool quiet = false;
 };
 
@@ -480,6 +483,7 @@ int run_speed(const SpeedArgs& a) {
   if (!order) throw InputError("--order " + a.order + ": must be joint or profiles-first");
   options.hybrid.order = *order;
   options.hybrid.never_larger = !a.allow_larger;
+  options.hybrid.drop_redundant = !a.keep_redundant;
   options.show_progress = !a.quiet;
   if (const std::string p = options.validate(); !p.empty()) {
     throw InputError("--edges/--quantile-bins/--overlap/--min-candidates/--min-gain: " + p);
@@ -562,6 +566,7 @@ struct CurveArgs {
   std::string candidates, out, png;
   std::vector<double> epsilons;
   DynamicFlags flags;
+  bool keep_redundant = false;
   bool quiet = false;
 };
 
@@ -776,11 +781,13 @@ int run_curve(const CurveArgs& a) {
     const DynamicInput in = load_dynamic_input(a.candidates, a.flags, a.quiet);
     HybridSetOptions options;
     options.dynamic = in.options;
+    options.drop_redundant = !a.keep_redundant;
     const std::vector<HybridCurvePoint> curve =
         hybrid_cover_curve(in.candidates, in.speeds, in.profiles, a.epsilons, options);
     json fixed = json::array(), seconds = json::array(), hybrid = json::array(), dyn = json::array(),
          hyb_fixed = json::array(), dyn_cov = json::array(), hyb_seconds = json::array(), joint = json::array(),
-         joint_dyn = json::array(), joint_fixed = json::array(), joint_seconds = json::array();
+         joint_dyn = json::array(), joint_fixed = json::array(), joint_seconds = json::array(),
+         joint_dropped = json::array();
     for (const HybridCurvePoint& p : curve) {
       fixed.push_back(p.fixed_size);
       seconds.push_back(p.fixed_seconds);
@@ -793,6 +800,7 @@ int run_curve(const CurveArgs& a) {
       joint_dyn.push_back(p.joint_dynamic);
       joint_fixed.push_back(p.joint_fixed);
       joint_seconds.push_back(p.joint_seconds);
+      joint_dropped.push_back(p.joint_dropped);
       std::cerr << "epsilon " << p.epsilon_m << " m: fixed " << p.fixed_size << ", hybrid (profiles first) "
                 << p.hybrid_size << " = " << p.hybrid_fixed << " fixed + " << p.hybrid_dynamic
                 << " dynamic, joint " << p.joint_size << " = " << p.joint_fixed << " fixed + " << p.joint_dynamic
@@ -810,6 +818,7 @@ int run_curve(const CurveArgs& a) {
                {"joint_dynamic", joint_dyn},
                {"joint_fixed", joint_fixed},
                {"joint_seconds", joint_seconds},
+               {"joint_dropped", joint_dropped},
                {"n_profiles_grid", in.profiles.size()},
                {"n_candidates", in.candidates.size()}};
   }
@@ -949,6 +958,8 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_option("--out", args->out, "Curve JSON");
     c->add_option("--png", args->png, "Plot of the curve (PNG)");
     add_dynamic_flags(c, args->flags, /*states_required=*/false);
+    c->add_flag("--keep-redundant", args->keep_redundant,
+                "The joint hybrid keeps the greedy's picks that later picks made redundant");
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_curve(*args); }; });
   }
@@ -997,6 +1008,8 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_option("--family", args->family, "What each bin holds: fixed | hybrid")->capture_default_str();
     c->add_option("--order", args->order, "Hybrid bins: joint | profiles-first")->capture_default_str();
     c->add_flag("--allow-larger", args->allow_larger, "Hybrid bins: keep the joint greedy even when larger");
+    c->add_flag("--keep-redundant", args->keep_redundant,
+                "Hybrid bins: keep the joint greedy's picks that later picks made redundant");
     c->add_option("--out", args->out, "Set JSON (covernet.speed_conditioned_set)")->required();
     add_speed_flags(c, args->speed, "");
     add_augment_flags(c, args->augment, "");
@@ -1041,6 +1054,9 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_flag("--allow-larger", args->allow_larger,
                 "joint: keep the joint greedy's set even when the profiles-first hybrid or the fixed cover is "
                 "smaller (by default the smallest of the three is written)");
+    c->add_flag("--keep-redundant", args->keep_redundant,
+                "joint: keep the greedy's picks that later picks made redundant (by default they are dropped, a "
+                "reverse delete)");
     c->add_option("--out", args->out, "Output set (JSON: profiles, model, fixed part)")->required();
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_hybrid(*args); }; });

@@ -100,6 +100,7 @@ SetsConfig parse_sets(ObjectReader& r) {
   r.integers("dynamic_sizes", s.dynamic_sizes, 1, 100000);
   r.number("dynamic_sizes_epsilon_m", s.dynamic_sizes_epsilon_m, 0.0, /*min_exclusive=*/true);
   r.numbers("hybrid_epsilons_m", s.hybrid_epsilons_m);
+  r.boolean("hybrid_keep_redundant", s.hybrid_keep_redundant);
   r.numbers("speed_epsilons_m", s.speed_epsilons_m);
   if (std::optional<ObjectReader> sp = r.object("speed")) {
     sp->string("family", s.speed.family);
@@ -592,6 +593,7 @@ json to_json(const SetsConfig& s) {
           {"dynamic_sizes", s.dynamic_sizes},
           {"dynamic_sizes_epsilon_m", s.dynamic_sizes_epsilon_m},
           {"hybrid_epsilons_m", s.hybrid_epsilons_m},
+          {"hybrid_keep_redundant", s.hybrid_keep_redundant},
           {"speed_epsilons_m", s.speed_epsilons_m},
           {"speed", to_json(s.speed)},
           {"curve_epsilons_m", s.curve_epsilons_m},

@@ -90,6 +90,10 @@ struct SetsConfig {
   std::vector<int> dynamic_sizes;           // dynamic_k<K>: dynamic anchors
   double dynamic_sizes_epsilon_m = 2.0;     // the epsilon dynamic_k<K> is pruned at
   std::vector<double> hybrid_epsilons_m{4.0};
+  // The joint hybrids (hybrid_eps<E>, hybrid speed bins, the curve) keep the greedy's
+  // redundant picks (trajset::HybridSetOptions::drop_redundant off): the sets of runs
+  // made before the reverse delete existed.
+  bool hybrid_keep_redundant = false;
   std::vector<double> speed_epsilons_m;  // speed_eps<E> (none by default)
   SpeedSetsConfig speed;
   std::vector<double> curve_epsilons_m{1.0, 2.0, 3.0, 4.0, 5.0, 8.0};  // Fig. 5

@@ -515,6 +515,7 @@ std::vector<double> Experiment::build_dynamic_set(const SetSpec& spec, const Fut
   } else {
     trajset::HybridSetOptions ho;
     ho.dynamic = dynamic_options(spec.epsilon_m, horizon, options_.show_progress);
+    ho.drop_redundant = !config_.sets.hybrid_keep_redundant;
     const trajset::HybridSetResult built = trajset::build_hybrid_set(train.futures, train.speeds, profiles, ho);
     set = built.set;
     summary["built_by"] = built.built_by;
@@ -543,6 +544,7 @@ std::vector<double> Experiment::build_speed_set(const SetSpec& spec, const Futur
   o.min_gain = sp.min_gain;
   o.refine_iterations = sp.refine;
   o.hybrid.dynamic = dynamic_options(spec.epsilon_m, horizon, options_.show_progress);
+  o.hybrid.drop_redundant = !config_.sets.hybrid_keep_redundant;
   o.show_progress = options_.show_progress;
   const trajset::SpeedConditionedSet set =
       trajset::build_speed_conditioned_set(from.futures, from.speeds_mps, profiles, o);
@@ -618,6 +620,11 @@ void Experiment::stage_sets() {
                    {"control_grid", spec.kind == SetKind::kFixed ? std::string() : config_.sets.control_grid},
                    {"coverage_epsilons_m", config_.sets.coverage_epsilons_m}};
     if (spec.speed_conditioned) hashed["speed"] = to_json(config_.sets.speed);
+    // Joint hybrids drop redundant picks unless the config keeps them; a run made before
+    // that (with hybrid_keep_redundant) resumes with its sets as they are.
+    const bool joint_hybrid = spec.speed_conditioned ? config_.sets.speed.family == "hybrid"
+                                                     : spec.kind == SetKind::kHybrid;
+    if (joint_hybrid && !config_.sets.hybrid_keep_redundant) hashed["drop_redundant"] = true;
     if (!spec.source.empty()) {
       // A file's set: what it holds, not where it is (a changed file reruns the stage).
       hashed["control_grid"] = "";
@@ -650,15 +657,17 @@ void Experiment::stage_sets() {
 
 void Experiment::stage_curve() {
   if (config_.sets.curve_epsilons_m.empty()) return;
-  const json inputs = versioned({{"futures", futures_hash_},
-                                 {"epsilons_m", config_.sets.curve_epsilons_m},
-                                 {"control_grid", config_.sets.control_grid}},
-                                "curve");
+  json hashed = {{"futures", futures_hash_},
+                 {"epsilons_m", config_.sets.curve_epsilons_m},
+                 {"control_grid", config_.sets.control_grid}};
+  if (!config_.sets.hybrid_keep_redundant) hashed["drop_redundant"] = true;  // as the sets stage
+  const json inputs = versioned(hashed, "curve");
   const auto& r = runner_.run("curve", inputs, "", [&](bool) {
     const Futures train = read_futures(run_dir(), "train");
     const auto profiles = control_profiles(config_.sets, train.futures.horizon(), config_.source);
     trajset::HybridSetOptions ho;
     ho.dynamic = dynamic_options(1.0, train.futures.horizon(), false);
+    ho.drop_redundant = !config_.sets.hybrid_keep_redundant;
     const auto curve =
         trajset::hybrid_cover_curve(train.futures, train.speeds, profiles, config_.sets.curve_epsilons_m, ho);
     // "hybrid": the paper's order (profiles first); "joint": the joint greedy (the

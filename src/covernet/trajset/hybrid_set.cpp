@@ -80,7 +80,8 @@ HybridSetResult profiles_first_from(const TrajectorySet& candidates, DynamicCove
 HybridSetResult joint_hybrid(const TrajectorySet& candidates, const detail::CoverRelation& relation,
                              const std::vector<ControlProfile>& profiles, const HybridSetOptions& options) {
   const detail::NeighborIndex index(candidates, options.dynamic.epsilon_m);
-  const detail::JointCoverResult joint = detail::joint_greedy_cover(relation, index, options.dynamic);
+  detail::JointCoverResult joint = detail::joint_greedy_cover(relation, index, options.dynamic);
+  if (options.drop_redundant) detail::drop_redundant_picks(relation, index, joint);
   HybridSetResult result;
   result.built_by = "joint";
   result.dynamic.chosen = joint.profiles;
@@ -201,7 +202,9 @@ std::vector<HybridCurvePoint> hybrid_cover_curve(const TrajectorySet& candidates
 
     const auto joint_start = std::chrono::steady_clock::now();
     const detail::NeighborIndex index(candidates, eps);
-    const detail::JointCoverResult joint = detail::joint_greedy_cover(relation, index, at.dynamic);
+    detail::JointCoverResult joint = detail::joint_greedy_cover(relation, index, at.dynamic);
+    if (options.drop_redundant) detail::drop_redundant_picks(relation, index, joint);
+    point.joint_dropped = joint.dropped;
     point.joint_dynamic = joint.profiles.size();
     point.joint_fixed = joint.fixed.size();
     point.joint_size = point.joint_dynamic + point.joint_fixed;

@@ -4,7 +4,8 @@
 // trajectories; it covers 100% of the candidates at its epsilon by construction. Two
 // ways to pick them (HybridOrder):
 //   - kJoint (the default): one greedy over both kinds, each pick whichever profile or
-//     fixed element covers the most uncovered candidates (detail/joint_cover.hpp);
+//     fixed element covers the most uncovered candidates (detail/joint_cover.hpp), then a
+//     reverse delete that drops the picks later picks made redundant (drop_redundant);
 //   - kProfilesFirst (the paper's §3.3 order): the greedy over profiles, then a fixed
 //     greedy cover of the candidates no chosen profile covers.
 // With never_larger (the default), build_hybrid_set also builds the profiles-first hybrid
@@ -34,6 +35,9 @@ struct HybridSetOptions {
   // kJoint: return the smallest of the joint hybrid, the profiles-first hybrid and the
   // fixed cover (more work: three covers).
   bool never_larger = true;
+  // kJoint: after the greedy, drop every pick that the picks kept cover between them
+  // (detail/joint_cover.hpp's drop_redundant_picks, a reverse delete).
+  bool drop_redundant = true;
   // kProfilesFirst: the fixed part picks only uncovered leftovers (fixed_cover.hpp's
   // uncovered_only).
   bool fixed_uncovered_only = false;
@@ -68,8 +72,9 @@ struct HybridCurvePoint {
   std::size_t hybrid_dynamic = 0;   // profiles chosen
   std::size_t hybrid_fixed = 0;     // fixed trajectories for the rest
   double dynamic_coverage = 0.0;    // fraction of candidates the profiles alone cover
-  // The joint hybrid (the raw greedy, without never_larger's choice).
+  // The joint hybrid (after drop_redundant where set, without never_larger's choice).
   std::size_t joint_size = 0, joint_dynamic = 0, joint_fixed = 0;
+  std::size_t joint_dropped = 0;    // redundant picks drop_redundant removed (in no size above)
   double joint_seconds = 0.0;
   double fixed_seconds = 0.0;
   double hybrid_seconds = 0.0;      // relation + greedy + fixed part (table shared)

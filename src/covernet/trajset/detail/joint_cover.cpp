@@ -105,12 +105,14 @@ JointCoverResult joint_greedy_cover(const CoverRelation& relation, const Neighbo
     const bool profiles_left = options.max_profiles == 0 || result.profiles.size() < options.max_profiles;
     const bool pick_profile = profiles_left && p_count > 0 && p_count >= min_new && p_count >= f_count;
     if (pick_profile) {
+      result.picks.push_back({true, p});
       result.profiles.push_back(p);
       for (std::uint32_t c : relation.covered_by(p)) {
         if (!covered[c]) newly.push_back(c);
       }
       for (std::uint32_t c : newly) result.covered_by_profiles[c] = 1;
     } else {
+      result.picks.push_back({false, f});
       result.fixed.push_back(f);
       index.for_each_neighbor_position(index.position_of(f), [&](std::uint32_t k) {
         const std::uint32_t c = index.original_index(k);
@@ -147,6 +149,56 @@ JointCoverResult joint_greedy_cover(const CoverRelation& relation, const Neighbo
   }
   result.seconds = seconds_since(start);
   return result;
+}
+
+namespace {
+
+// Calls f(candidate) for each candidate a pick covers.
+template <class F>
+void for_each_covered(const CoverRelation& relation, const NeighborIndex& index, const JointPick& pick, F&& f) {
+  if (pick.profile) {
+    for (std::uint32_t c : relation.covered_by(pick.id)) f(c);
+  } else {
+    index.for_each_neighbor_position(index.position_of(static_cast<std::uint32_t>(pick.id)),
+                                     [&](std::uint32_t k) { f(index.original_index(k)); });
+  }
+}
+
+}  // namespace
+
+void drop_redundant_picks(const CoverRelation& relation, const NeighborIndex& index, JointCoverResult& result) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::size_t n = index.size();
+  // How many kept picks cover each candidate.
+  std::vector<std::uint32_t> times(n, 0);
+  for (const JointPick& pick : result.picks) for_each_covered(relation, index, pick, [&](std::uint32_t c) { ++times[c]; });
+  std::vector<std::uint8_t> keep(result.picks.size(), 1);
+  for (std::size_t k = result.picks.size(); k-- > 0;) {
+    bool redundant = true;
+    for_each_covered(relation, index, result.picks[k], [&](std::uint32_t c) { redundant = redundant && times[c] >= 2; });
+    if (!redundant) continue;
+    keep[k] = 0;
+    for_each_covered(relation, index, result.picks[k], [&](std::uint32_t c) { --times[c]; });
+  }
+  std::vector<JointPick> kept;
+  result.profiles.clear();
+  result.fixed.clear();
+  result.covered_by_profiles.assign(n, 0);
+  std::vector<std::uint8_t> covered(n, 0);
+  for (std::size_t k = 0; k < result.picks.size(); ++k) {
+    if (!keep[k]) continue;
+    const JointPick& pick = result.picks[k];
+    kept.push_back(pick);
+    (pick.profile ? result.profiles : result.fixed).push_back(pick.id);
+    for_each_covered(relation, index, pick, [&](std::uint32_t c) {
+      if (covered[c]) return;
+      covered[c] = 1;
+      result.covered_by_profiles[c] = pick.profile ? 1 : 0;
+    });
+  }
+  result.dropped += result.picks.size() - kept.size();
+  result.picks = std::move(kept);
+  result.seconds += seconds_since(start);
 }
 
 }  // namespace covernet::trajset::detail

@@ -15,10 +15,19 @@
 
 namespace covernet::trajset::detail {
 
+struct JointPick {
+  bool profile = false;
+  std::size_t id = 0;  // profile index, or candidate index of a fixed element
+  bool operator==(const JointPick&) const = default;
+};
+
 struct JointCoverResult {
+  std::vector<JointPick> picks;       // every chosen element, in pick order
   std::vector<std::size_t> profiles;  // chosen profile indices, in pick order
   std::vector<std::size_t> fixed;     // chosen candidate indices, in pick order
-  std::vector<std::uint8_t> covered_by_profiles;  // per candidate: covered by a chosen profile
+  // Per candidate: the first chosen element (in pick order) covering it is a profile.
+  std::vector<std::uint8_t> covered_by_profiles;
+  std::size_t dropped = 0;  // picks drop_redundant_picks removed
   double seconds = 0.0;
 };
 
@@ -29,5 +38,12 @@ struct JointCoverResult {
 // options.min_new_candidates uncovered candidates, as in greedy_profile_cover.
 JointCoverResult joint_greedy_cover(const CoverRelation& relation, const NeighborIndex& index,
                                     const DynamicCoverOptions& options);
+
+// Reverse delete: walks the picks from the last to the first and drops each one whose
+// every candidate is also covered by another pick still kept. The result still covers
+// every candidate and no pick left is redundant. A greedy's early picks can become
+// redundant once later ones cover their candidates between them; the last pick never is.
+// Updates profiles, fixed, covered_by_profiles and dropped.
+void drop_redundant_picks(const CoverRelation& relation, const NeighborIndex& index, JointCoverResult& result);
 
 }  // namespace covernet::trajset::detail
