@@ -114,7 +114,8 @@ TEST(NuscenesCliMini, HelperEqualsTheDevkitAndFuturesHaveTheirShape) {
     EXPECT_EQ(ours.at(token).at("acceleration").is_null(), rec.at("acceleration").is_null());
   }
   const auto f = run_cli("nuscenes futures --dataroot " + root + " --version v1.0-mini --split mini_val --out " +
-                             (dir / "f.npy").string() + " --states-out " + (dir / "s.npy").string(),
+                             (dir / "f.npy").string() + " --states-out " + (dir / "s.npy").string() +
+                             " --tokens-out " + (dir / "t.json").string(),
                          dir.string());
   ASSERT_EQ(f.exit_code, 0) << f.err;
   const json s = json::parse(f.last_line());
@@ -124,6 +125,22 @@ TEST(NuscenesCliMini, HelperEqualsTheDevkitAndFuturesHaveTheirShape) {
   EXPECT_EQ(states.shape, (std::vector<std::size_t>{s.at("n").get<std::size_t>(), 3}));
   EXPECT_EQ(s.at("n").get<std::size_t>() + s.at("skipped_short").get<std::size_t>(), 61u);
   for (float v : states.values) EXPECT_TRUE(std::isfinite(v));
+  // Row i is the agent of token i: its future is the devkit's future of that token.
+  const json tokens = json::parse(testing::slurp((dir / "t.json").string()));
+  ASSERT_EQ(tokens.size(), s.at("n").get<std::size_t>());
+  std::size_t matched = 0;
+  for (std::size_t i = 0; i < tokens.size(); ++i) {
+    if (!ref.contains(tokens[i].get<std::string>())) continue;
+    const json& expected = ref.at(tokens[i].get<std::string>()).at("future_6s_agent");
+    if (expected.size() != 12) continue;
+    ++matched;
+    for (std::size_t t = 0; t < 12; ++t) {
+      for (std::size_t c = 0; c < 2; ++c) {
+        EXPECT_NEAR(futures.values[(i * 12 + t) * 2 + c], expected[t][c].get<double>(), 1e-4) << tokens[i];
+      }
+    }
+  }
+  EXPECT_GT(matched, 0u) << "no reference token is among the futures: the row order went untested";
   fs::remove_all(dir);
 }
 

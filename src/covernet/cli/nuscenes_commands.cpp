@@ -142,13 +142,14 @@ int run_helper(const HelperArgs& a) {
 }
 
 struct FuturesArgs : DatasetArgs {
-  std::string split, out, states_out;
+  std::string split, out, states_out, tokens_out;
   std::vector<std::string> only_maps, except_maps;
 };
 
 int run_futures(const FuturesArgs& a) {
   check_output_path(a.out, "--out");
   if (!a.states_out.empty()) check_output_path(a.states_out, "--states-out");
+  if (!a.tokens_out.empty()) check_output_path(a.tokens_out, "--tokens-out");
   const auto start = std::chrono::steady_clock::now();
   const ns::PredictionSplit split = ns::load_prediction_split(a.dataroot, a.split);
   const ns::Tables t = load_tables(a);
@@ -167,6 +168,8 @@ int run_futures(const FuturesArgs& a) {
   const std::size_t n = f.tokens.size();
   io::write_npy(a.out, {n, f.horizon, 2}, f.futures);
   if (!a.states_out.empty()) io::write_npy(a.states_out, {n, 3}, f.states);
+  // Which agent each row is: a future's instance and scene (e.g. to hold out whole agents).
+  if (!a.tokens_out.empty()) io::write_text_atomic(a.tokens_out, json(f.tokens).dump() + "\n");
   json summary = {{"split", a.split},
                   {"split_source", split.source},
                   {"n", n},
@@ -181,6 +184,7 @@ int run_futures(const FuturesArgs& a) {
                                      {"acceleration", f.unknown_states[1]},
                                      {"yaw_rate", f.unknown_states[2]}};
   }
+  if (!a.tokens_out.empty()) summary["tokens_out"] = a.tokens_out;
   print_summary(summary);
   return 0;
 }
@@ -223,6 +227,8 @@ void add_nuscenes_commands(CLI::App& app, Action& action) {
     c->add_option("--out", args->out, "Futures [N, 12, 2] float32 .npy")->required();
     c->add_option("--states-out", args->states_out,
                   "Present states [N, 3] (speed m/s, accel m/s^2, yaw rate rad/s; NaN -> 0) float32 .npy");
+    c->add_option("--tokens-out", args->tokens_out,
+                  "The instance_sample token of each future, in row order (JSON list)");
     c->add_option("--maps", args->only_maps, "Only agents on these maps, comma separated (held-out places)")
         ->delimiter(',');
     c->add_option("--except-maps", args->except_maps, "No agents on these maps, comma separated")->delimiter(',');
