@@ -144,5 +144,56 @@ TEST(NuscenesCliMini, HelperEqualsTheDevkitAndFuturesHaveTheirShape) {
   fs::remove_all(dir);
 }
 
+// The held-out futures' agents narrow a set to the road at their poses: `trajset coverage
+// --on-road-tokens` and `trajset generalization --test-tokens` agree on the same fixed
+// cover, and narrowing only removes elements, so it never covers more.
+TEST(NuscenesCliMini, SetsNarrowedToTheRoadAtEachAgentsPose) {
+  COVERNET_REQUIRE_SHARED("nuscenes-mini-real/v1.0-mini");
+  const fs::path dir = covernet::testing::temp_dir("cli_on_road_mini");
+  const std::string root = (covernet::testing::shared_data() / "nuscenes-mini-real").string();
+  const std::string data = " --dataroot " + root + " --version v1.0-mini";
+  const auto run = [&](const std::string& args) { return run_cli(args, dir.string()); };
+  const auto at = [&](const std::string& name) { return (dir / name).string(); };
+  for (const std::string split : {"mini_train", "mini_val"}) {
+    const auto f = run("nuscenes futures" + data + " --quiet --split " + split + " --out " + at(split + ".npy") +
+                       " --states-out " + at(split + "_s.npy") + " --tokens-out " + at(split + "_t.json"));
+    ASSERT_EQ(f.exit_code, 0) << f.err;
+  }
+  ASSERT_EQ(run("trajset fixed --candidates " + at("mini_train.npy") + " --epsilon 4 --out " + at("fixed4.npy") +
+                " --quiet").exit_code,
+            0);
+  const std::string val = " --trajectories " + at("mini_val.npy") + " --states " + at("mini_val_s.npy");
+  const auto c = run("trajset coverage --set " + at("fixed4.npy") + val + " --epsilon 2,4 --on-road-tokens " +
+                     at("mini_val_t.json") + " --quiet" + data);
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const json cs = json::parse(c.last_line());
+  const json& road = cs.at("on_road");
+  EXPECT_LT(road.at("elements_per_agent").at("mean").get<double>(), cs.at("k").get<double>());
+  EXPECT_LE(road.at("elements_per_agent").at("max").get<std::size_t>(), cs.at("k").get<std::size_t>());
+  for (std::size_t e = 0; e < 2; ++e) {
+    EXPECT_LE(road.at("covered")[e].get<double>(), cs.at("covered")[e].get<double>());
+  }
+  const auto g = run("trajset generalization --train " + at("mini_train.npy") + " --states " + at("mini_train_s.npy") +
+                     " --test " + at("mini_val.npy") + " --test-states " + at("mini_val_s.npy") +
+                     " --families fixed --epsilons 4 --at 2,4 --test-tokens " + at("mini_val_t.json") + " --quiet" + data);
+  ASSERT_EQ(g.exit_code, 0) << g.err;
+  const json row = json::parse(g.last_line()).at("rows")[0];
+  EXPECT_EQ(row.at("elements_per_agent"), cs.at("k"));  // the same greedy cover
+  EXPECT_DOUBLE_EQ(row.at("on_road").at("elements_per_agent").get<double>(),
+                   road.at("elements_per_agent").at("mean").get<double>());
+  EXPECT_EQ(row.at("on_road").at("held_out_coverage"), json({{"2", road.at("covered")[0]}, {"4", road.at("covered")[1]}}));
+  // Tokens that do not line up with the trajectories are refused, naming the file.
+  std::ofstream(dir / "short.json") << R"(["x"])";
+  const auto bad = run("trajset coverage --set " + at("fixed4.npy") + val + " --epsilon 2 --on-road-tokens " +
+                       at("short.json") + " --quiet" + data);
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("short.json: must be a JSON list of one instance_sample token per trajectory"),
+            std::string::npos) << bad.err;
+  const auto no_root = run("trajset coverage --set " + at("fixed4.npy") + val + " --epsilon 2 --on-road-tokens " +
+                           at("mini_val_t.json"));
+  EXPECT_NE(no_root.err.find("--on-road-tokens: needs --dataroot"), std::string::npos) << no_root.err;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace covernet

@@ -2,8 +2,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc)  # the reference fillPoly 
 covernet_test(eval
   SOURCES metrics_test.cpp smoothing_spline_test.cpp off_road_test.cpp polygon_drivable_area_test.cpp
           fill_poly_window_test.cpp tiled_drivable_area_test.cpp
-          evaluate_test.cpp bootstrap_test.cpp on_road_first_test.cpp
-  DEPS covernet::eval covernet::predict covernet::data nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
+          evaluate_test.cpp bootstrap_test.cpp on_road_first_test.cpp on_road_set_test.cpp
+  DEPS covernet::eval covernet::predict covernet::data covernet::trajset nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
 target_include_directories(eval_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # `covernet predict` / `covernet evaluate` end to end: a binary of its own, so that the

@@ -102,6 +102,48 @@ TEST(HeldOutCoverage, EveryFamilyCoversItsOwnTrainFuturesAndMoreElementsCoverMor
   EXPECT_EQ(self.rows[5].coverage[1], 1.0);  // hybrid at 4 m, within 4 m
 }
 
+// GeneralizationOptions::narrow sees each row's own set, and its answer is the row's.
+TEST(HeldOutCoverage, TheNarrowingHookMeasuresEachRowsOwnSet) {
+  // The line case above: the fixed cover at 1 m is {0, 10}.
+  const TrajectorySet train = on_a_line({0.0f, 0.5f, 10.0f});
+  const TrajectorySet test = on_a_line({0.5f, 5.0f, 9.2f});
+  GeneralizationOptions o = quiet({"fixed"});
+  o.build_epsilons_m = {1.0};
+  o.at_m = {1.0};
+  std::vector<float> first_x;
+  o.narrow = [&](const SpeedConditionedSet& set) {
+    EXPECT_EQ(set.bins.size(), 1u);
+    const TrajectorySet elements = set.materialise(1.0);
+    for (std::size_t k = 0; k < elements.size(); ++k) first_x.push_back(elements.trajectory(k)[0]);
+    return NarrowedCoverage{0.5, 1, {0.25}};
+  };
+  const std::vector<float> train_speeds(3, 1.0f), test_speeds(3, 1.0f);
+  const GeneralizationReport r = held_out_coverage(train, train_speeds, test, test_speeds, {}, o);
+  EXPECT_EQ(first_x, (std::vector<float>{0.0f, 10.0f}));
+  ASSERT_TRUE(r.rows[0].narrowed.has_value());
+  EXPECT_EQ(r.rows[0].narrowed->mean_elements, 0.5);
+  EXPECT_EQ(r.rows[0].narrowed->coverage, (std::vector<double>{0.25}));
+  EXPECT_EQ(r.rows[0].coverage, (std::vector<double>{2.0 / 3.0}));  // the row's own, unchanged
+  // Every family hands over its set: the speed-conditioned one with its bins, the hybrid
+  // one as one bin holding profiles and fixed elements.
+  const auto big = testing::sampled_with_speeds(600, 3);
+  const auto other = testing::sampled_with_speeds(200, 4);
+  GeneralizationOptions all = quiet({"fixed", "dynamic", "hybrid", "speed_fixed"});
+  all.build_epsilons_m = {4.0};
+  all.at_m = {2.0};
+  all.narrow = [](const SpeedConditionedSet& set) {
+    return NarrowedCoverage{static_cast<double>(set.bins.size()), set.max_size(), {}};
+  };
+  for (const GeneralizationRow& row :
+       held_out_coverage(big.futures, big.speeds, other.futures, other.speeds, testing::small_grid(), all).rows) {
+    SCOPED_TRACE(row.family);
+    ASSERT_TRUE(row.narrowed.has_value());
+    EXPECT_EQ(row.narrowed->mean_elements, static_cast<double>(row.bins));
+    if (row.family != "speed_fixed") EXPECT_EQ(row.narrowed->max_elements, row.elements);
+    if (row.family == "speed_fixed") EXPECT_GE(row.narrowed->max_elements, row.elements);
+  }
+}
+
 TEST(HeldOutCoverage, TheCandidateCeilingByHand) {
   // Candidates 0 (at 1 m/s) and 3 (at 10 m/s); speed bins [0, 5) and [5, inf), overlap
   // 0.5: bin 0 is built from the candidates in [0, 5.5), only 0. Test futures 0.5 and 2.6,

@@ -10,6 +10,10 @@
 #include "covernet/cli/commands.hpp"
 #include "covernet/cli/output.hpp"
 #include "covernet/core/error.hpp"
+#include "covernet/data/nuscenes/predict_helper.hpp"
+#include "covernet/data/nuscenes/tables.hpp"
+#include "covernet/eval/on_road_set.hpp"
+#include "covernet/eval/run_predictor.hpp"
 #include "covernet/io/atomic_file.hpp"
 #include "covernet/io/npy.hpp"
 #include "covernet/trajset/augment.hpp"
@@ -86,8 +90,74 @@ int run_fixed(const FixedArgs& a) {
 struct CoverageArgs {
   std::string set, trajectories, states, metric = "max";
   std::vector<double> epsilons;
+  // --on-road-tokens: the agent of each trajectory (nuscenes futures --tokens-out), whose
+  // pose and map narrow its set to the elements that stay on the drivable area.
+  std::string on_road_tokens, dataroot, version = "v1.0-mini";
   bool quiet = false;
 };
+
+// Where each trajectory's agent is: its frame and its map's drivable area, from the
+// agents' tokens (`nuscenes futures --tokens-out`) and the dataroot they come from.
+struct AgentPlaces {
+  std::unique_ptr<eval::DrivableAreaCache> maps;  // owns the areas
+  std::vector<geometry::AgentFrame> frames;
+  std::vector<const eval::DrivableArea*> areas;
+};
+
+AgentPlaces load_agent_places(const std::string& tokens_path, const std::string& flag, std::size_t n,
+                              const std::string& trajectories, const std::string& dataroot,
+                              const std::string& version) {
+  if (dataroot.empty()) throw InputError(flag + ": needs --dataroot, the dataroot the tokens and maps are from");
+  const json tokens = json::parse(io::read_file(tokens_path), nullptr, /*allow_exceptions=*/false);
+  if (!tokens.is_array() || tokens.size() != n) {
+    throw InputError(located(tokens_path, "must be a JSON list of one instance_sample token per trajectory of " +
+                                              trajectories + " (" + std::to_string(n) +
+                                              "), as nuscenes futures --tokens-out writes it"));
+  }
+  const data::nuscenes::Tables tables = data::nuscenes::Tables::load(dataroot, version);
+  const data::nuscenes::PredictHelper helper(tables);
+  AgentPlaces places;
+  places.maps = std::make_unique<eval::DrivableAreaCache>(dataroot, "");
+  places.frames.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!tokens[i].is_string()) throw InputError(located(tokens_path, "token " + std::to_string(i) + " is not a string"));
+    const data::AgentSample agent = helper.agent_sample(tokens[i].get<std::string>());
+    places.frames.emplace_back(agent.position(), agent.rotation);
+    places.areas.push_back(places.maps->get(agent.map_name));
+  }
+  return places;
+}
+
+// The flags of load_agent_places: TOKENS_FLAG, --dataroot and --version.
+void add_agent_place_flags(CLI::App* c, const std::string& tokens_flag, const std::string& row, const std::string& sets,
+                           const std::string& where_reported, std::string& tokens, std::string& dataroot,
+                           std::string& version) {
+  c->add_option(tokens_flag, tokens,
+                "The agent of each " + row + " (JSON list of instance_sample tokens, nuscenes futures --tokens-out): "
+                "also measure " + sets + " narrowed per agent to the elements that stay on the drivable area at its "
+                "pose " + where_reported);
+  c->add_option("--dataroot", dataroot, tokens_flag + ": the nuScenes dataroot (tables and maps)");
+  c->add_option("--version", version, tokens_flag + ": the table version")->capture_default_str();
+}
+
+// The set narrowed per agent to its drivable area (eval/on_road_set.hpp), as JSON.
+json on_road_summary(const CoverageArgs& a, const SpeedConditionedSet& set, const TrajectorySet& trajectories,
+                     std::span<const float> speeds) {
+  const AgentPlaces places = load_agent_places(a.on_road_tokens, "--on-road-tokens", trajectories.size(),
+                                               a.trajectories, a.dataroot, a.version);
+  const eval::OnRoadSetCoverage c =
+      eval::on_road_set_coverage(set, trajectories, speeds, places.frames, places.areas, a.epsilons, !a.quiet);
+  for (std::size_t e = 0; e < a.epsilons.size(); ++e) {
+    std::cerr << "on the road: " << c.mean_kept << " elements per agent, coverage at " << a.epsilons[e]
+              << " m: " << 100.0 * c.covered[e] << "%\n";
+  }
+  return {{"elements_per_agent", {{"mean", c.mean_kept}, {"min", c.min_kept}, {"max", c.max_kept}}},
+          {"covered", c.covered},
+          {"without_elements", c.without_elements},
+          {"trajectories_off_road", c.off_road},
+          {"rule", "every point of an element, at the agent's pose, on the drivable area"},
+          {"seconds", c.seconds}};
+}
 
 json distance_json(const DistanceSummary& d) {
   return {{"min", d.min_m}, {"p10", d.p10_m}, {"p50", d.p50_m}, {"p90", d.p90_m}, {"p95", d.p95_m},
@@ -100,6 +170,12 @@ json distance_json(const DistanceSummary& d) {
 int run_coverage(const CoverageArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   check_epsilons(a.epsilons, "--epsilon");
+  if (!a.on_road_tokens.empty() && a.dataroot.empty()) {
+    throw InputError("--on-road-tokens: needs --dataroot, the dataroot the tokens and maps are from");
+  }
+  if (a.on_road_tokens.empty() && !a.dataroot.empty()) {
+    throw InputError("--dataroot: is only read with --on-road-tokens");
+  }
   const auto metric = parse_metric(a.metric);
   if (!metric) throw InputError("--metric: '" + a.metric + "' is not one of max, mean, rms");
   const bool state_set = std::filesystem::path(a.set).extension() == ".json";
@@ -169,6 +245,19 @@ int run_coverage(const CoverageArgs& a) {
               << 100.0 * covered[e] << "%\n";
   }
   summary["covered"] = covered;
+  if (!a.on_road_tokens.empty()) {
+    // A fixed set is one bin of fixed elements; speeds do not matter to it.
+    const SpeedConditionedSet as_bins = state_set ? dynamic : [&] {
+      DynamicSet d;
+      d.hybrid = true;
+      d.model.bicycle.horizon = set.horizon();
+      d.fixed = set;
+      return SpeedConditionedSet::from_dynamic_set(std::move(d));
+    }();
+    const std::vector<float> zeros(trajectories.size(), 0.0f);
+    summary["on_road"] = on_road_summary(a, as_bins, trajectories, speeds.empty() ? std::span<const float>(zeros)
+                                                                                  : std::span<const float>(speeds));
+  }
   // 0 (not null) with no trajectories, as before the distribution was reported.
   summary["mean_nearest_distance_m"] = distance.count == 0 ? 0.0 : distance.mean_m;
   summary["nearest_distance_m"] = distance_json(distance);
@@ -602,6 +691,9 @@ struct GeneralizationArgs {
   std::size_t min_gain = 1;
   std::size_t refine = 0;
   bool ceiling = false;
+  // --test-tokens: the test futures' agents; every set is also measured narrowed to the
+  // drivable area at each agent's pose (eval/on_road_set.hpp).
+  std::string test_tokens, dataroot, version = "v1.0-mini";
   bool quiet = false;
 };
 
@@ -641,10 +733,25 @@ void write_generalization_png(const std::string& path, const GeneralizationRepor
     }
     series.push_back(std::move(s));
   }
+  for (const std::string& family : families) {  // the same sets narrowed to the road (--test-tokens)
+    viz::LineSeries s;
+    s.label = family + ", on the road";
+    std::vector<std::pair<double, double>> points;
+    for (const GeneralizationRow& row : r.rows) {
+      if (row.family == family && row.narrowed) points.emplace_back(row.narrowed->mean_elements, row.narrowed->coverage[at_index]);
+    }
+    if (points.empty()) continue;
+    std::sort(points.begin(), points.end());
+    for (const auto& [x, y] : points) {
+      s.x.push_back(x);
+      s.y.push_back(y);
+    }
+    series.push_back(std::move(s));
+  }
   if (r.ceiling && !r.rows.empty()) {  // dashed, across the families' range of sizes
     double lo = r.rows.front().mean_elements, hi = lo;
     for (const GeneralizationRow& row : r.rows) {
-      lo = std::min(lo, row.mean_elements);
+      lo = std::min({lo, row.mean_elements, row.narrowed ? row.narrowed->mean_elements : lo});
       hi = std::max(hi, row.mean_elements);
     }
     for (const auto& [label, values] : {std::pair{"every candidate an element", &r.ceiling->all},
@@ -702,6 +809,16 @@ int run_generalization(const GeneralizationArgs& a) {
   if (const std::string p = options.validate(); !p.empty()) {
     throw InputError("--families/--epsilons/--at/--speed-*/--augment-*/--min-gain/--refine: " + p);
   }
+  if (a.test_tokens.empty() && !a.dataroot.empty()) throw InputError("--dataroot: is only read with --test-tokens");
+  AgentPlaces places;
+  if (!a.test_tokens.empty()) {
+    places = load_agent_places(a.test_tokens, "--test-tokens", test.candidates.size(), a.test, a.dataroot, a.version);
+    options.narrow = [&](const SpeedConditionedSet& set) {
+      const eval::OnRoadSetCoverage c = eval::on_road_set_coverage(set, test.candidates, test.speeds, places.frames,
+                                                                   places.areas, a.at, false);
+      return NarrowedCoverage{c.mean_kept, c.max_kept, c.covered};
+    };
+  }
   const GeneralizationReport r =
       held_out_coverage(train.candidates, train.speeds, test.candidates, test.speeds, train.profiles, options);
   json rows = json::array();
@@ -717,6 +834,13 @@ int run_generalization(const GeneralizationArgs& a) {
                     {"held_out_coverage", coverage},
                     {"train_coverage", row.train_coverage},
                     {"build_seconds", row.build_seconds}});
+    if (row.narrowed) {
+      json on_road = json::object();
+      for (std::size_t i = 0; i < r.at_m.size(); ++i) on_road[format_distance(r.at_m[i])] = row.narrowed->coverage[i];
+      rows.back()["on_road"] = {{"elements_per_agent", row.narrowed->mean_elements},
+                                {"elements_per_agent_max", row.narrowed->max_elements},
+                                {"held_out_coverage", on_road}};
+    }
   }
   json summary = {{"command", "trajset generalization"},
                   {"train", a.train},
@@ -924,6 +1048,8 @@ void add_trajset_commands(CLI::App& app, Action& action) {
         ->delimiter(',');
     c->add_option("--metric", args->metric, "max | mean | rms point-wise L2 distance")
         ->capture_default_str();
+    add_agent_place_flags(c, "--on-road-tokens", "trajectory", "the set", "(\"on_road\")", args->on_road_tokens,
+                          args->dataroot, args->version);
     c->add_flag("--quiet", args->quiet, "No progress on stderr");
     c->callback([&action, args] { action = [args] { return run_coverage(*args); }; });
   }
@@ -993,6 +1119,9 @@ void add_trajset_commands(CLI::App& app, Action& action) {
     c->add_flag("--ceiling", args->ceiling,
                 "Also the coverage with every candidate an element, and with every candidate of the agent's speed "
                 "bin: what no unrefined fixed or speed_fixed set can exceed");
+    add_agent_place_flags(c, "--test-tokens", "test future", "every set",
+                          "(\"on_road\" in each row; drawn as '<family>, on the road')", args->test_tokens,
+                          args->dataroot, args->version);
     c->add_option("--out", args->out, "Report JSON");
     c->add_option("--png", args->png, "Figures: PATH_at<d>m.png for each distance of --at");
     add_dynamic_flags(c, args->flags, /*states_required=*/true);

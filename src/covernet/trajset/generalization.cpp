@@ -63,6 +63,13 @@ GeneralizationRow build_and_measure(const std::string& family, double eps, Futur
     if (!set.empty()) {  // min_gain may leave nothing
       test_nearest = nearest_elements(set, held_out.futures, Metric::kMax, false).distance_m;
       train_nearest = nearest_elements(set, recorded.futures, Metric::kMax, false).distance_m;
+      if (options.narrow) {
+        DynamicSet one;
+        one.hybrid = true;  // a fixed part only
+        one.model.bicycle.horizon = set.horizon();
+        one.fixed = set;
+        row.narrowed = options.narrow(SpeedConditionedSet::from_dynamic_set(std::move(one)));
+      }
     }
   } else if (family == "speed_fixed" || family == "speed_hybrid") {
     SpeedConditionedOptions so = options.speed;
@@ -84,6 +91,7 @@ GeneralizationRow build_and_measure(const std::string& family, double eps, Futur
     train_nearest = coverage_of_speed_conditioned_set(set, recorded.futures, recorded.speeds, {eps}, Metric::kMax,
                                                       false)
                         .nearest.distance_m;
+    if (options.narrow) row.narrowed = options.narrow(set);
   } else {
     DynamicCoverOptions dyn;
     dyn.epsilon_m = eps;
@@ -105,6 +113,7 @@ GeneralizationRow build_and_measure(const std::string& family, double eps, Futur
     row.elements_dynamic = set.profiles.size();
     test_nearest = nearest_in_dynamic_set(set, held_out.futures, held_out.speeds);
     train_nearest = nearest_in_dynamic_set(set, recorded.futures, recorded.speeds);
+    if (options.narrow && set.size() > 0) row.narrowed = options.narrow(SpeedConditionedSet::from_dynamic_set(set));
   }
   // An empty set covers nothing (the distances stay empty: coverage 0).
   test_nearest.resize(held_out.futures.size(), std::numeric_limits<double>::infinity());

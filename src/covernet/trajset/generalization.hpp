@@ -14,6 +14,7 @@
 // or a joint hybrid per speed bin, whose elements per agent vary with the agent's speed.
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -26,6 +27,17 @@
 #include "covernet/trajset/trajectory_set.hpp"
 
 namespace covernet::trajset {
+
+// A built set measured once more, narrowed per test agent by what the caller knows of
+// the agents and trajset does not (their maps: eval/on_road_set.hpp's drivable-area
+// filter, which `covernet trajset generalization --test-tokens` supplies).
+struct NarrowedCoverage {
+  double mean_elements = 0.0;     // elements per test agent after narrowing
+  std::size_t max_elements = 0;
+  std::vector<double> coverage;   // per GeneralizationOptions::at_m
+};
+// Called with each row's set (a fixed, dynamic or hybrid set as one bin).
+using NarrowSet = std::function<NarrowedCoverage(const SpeedConditionedSet& set)>;
 
 struct GeneralizationOptions {
   std::vector<double> build_epsilons_m{1.0, 2.0, 3.0, 4.0, 5.0, 8.0};  // each family at each
@@ -46,6 +58,8 @@ struct GeneralizationOptions {
   // Also measure the candidate ceiling (below): every test future against every
   // candidate. As costly as nearest_elements of all candidates: off by default.
   bool candidate_ceiling = false;
+  // When set, every row's set is also measured narrowed (GeneralizationRow::narrowed).
+  NarrowSet narrow;
   bool show_progress = true;
 
   std::string validate() const;  // empty when usable, else "<field> = <value>: <rule>"
@@ -64,6 +78,7 @@ struct GeneralizationRow {
   std::vector<double> coverage;      // per options.at_m: fraction of test futures within it
   double train_coverage = 0.0;       // of the train futures as recorded, within build_epsilon_m
   double build_seconds = 0.0;
+  std::optional<NarrowedCoverage> narrowed;  // with GeneralizationOptions::narrow
 };
 
 // How much of the held-out gap any set can close that is made of the candidates: the
