@@ -139,8 +139,11 @@ TEST(HeldOutCoverage, TheNarrowingHookMeasuresEachRowsOwnSet) {
     SCOPED_TRACE(row.family);
     ASSERT_TRUE(row.narrowed.has_value());
     EXPECT_EQ(row.narrowed->mean_elements, static_cast<double>(row.bins));
-    if (row.family != "speed_fixed") EXPECT_EQ(row.narrowed->max_elements, row.elements);
-    if (row.family == "speed_fixed") EXPECT_GE(row.narrowed->max_elements, row.elements);
+    if (row.family == "speed_fixed") {  // its largest bin, which no test agent may get
+      EXPECT_GE(row.narrowed->max_elements, row.elements);
+    } else {
+      EXPECT_EQ(row.narrowed->max_elements, row.elements);
+    }
   }
 }
 

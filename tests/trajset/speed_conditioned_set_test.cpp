@@ -106,6 +106,23 @@ TEST(SpeedConditionedSet, ValidateNamesTheBinAtFault) {
   EXPECT_NE(set.validate().find("one more set than edges"), std::string::npos);
 }
 
+TEST(SpeedConditionedSet, EachBinIsBuiltFromItsRangeWidenedByTheOverlap) {
+  // Edges 2 and 5, overlap 0.5: bin 0 from [-0.5, 2.5), bin 1 from [1.5, 5.5), bin 2 from
+  // [4.5, inf). A speed at a widened edge belongs to the bin whose range starts there.
+  const std::vector<double> edges{2.0, 5.0};
+  EXPECT_EQ(widened_bin_range(edges, 0.5, 0).lo_mps, -0.5);
+  EXPECT_EQ(widened_bin_range(edges, 0.5, 0).hi_mps, 2.5);
+  EXPECT_EQ(widened_bin_range(edges, 0.5, 1).lo_mps, 1.5);
+  EXPECT_EQ(widened_bin_range(edges, 0.5, 1).hi_mps, 5.5);
+  EXPECT_EQ(widened_bin_range(edges, 0.5, 2).hi_mps, INFINITY);
+  const std::vector<float> speeds{0.0f, 1.5f, 2.5f, 4.5f, 5.5f, 30.0f};
+  EXPECT_EQ(bin_members(edges, 0.5, speeds, 0), (std::vector<std::size_t>{0, 1}));
+  EXPECT_EQ(bin_members(edges, 0.5, speeds, 1), (std::vector<std::size_t>{1, 2, 3}));
+  EXPECT_EQ(bin_members(edges, 0.5, speeds, 2), (std::vector<std::size_t>{3, 4, 5}));
+  EXPECT_EQ(bin_members(edges, 0.0, speeds, 1), (std::vector<std::size_t>{2, 3}));
+  EXPECT_THROW(widened_bin_range(edges, 0.5, 3), InputError);
+}
+
 TEST(SpeedConditionedSet, ThinBinsJoinTheNextFasterOne) {
   // Five candidates below 1 m/s, one in [1, 2), five at 2.5 m/s: with at least two per
   // bin, [1, 2) joins [2, inf) and the edge at 2 goes.

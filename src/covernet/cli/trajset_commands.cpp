@@ -821,25 +821,27 @@ int run_generalization(const GeneralizationArgs& a) {
   }
   const GeneralizationReport r =
       held_out_coverage(train.candidates, train.speeds, test.candidates, test.speeds, train.profiles, options);
+  // {"1": c1, "2": c2, ...}: a value per distance of --at, keyed by the distance.
+  const auto by_distance = [&](const std::vector<double>& values) {
+    json out = json::object();
+    for (std::size_t i = 0; i < r.at_m.size(); ++i) out[format_distance(r.at_m[i])] = values[i];
+    return out;
+  };
   json rows = json::array();
   for (const GeneralizationRow& row : r.rows) {
-    json coverage = json::object();
-    for (std::size_t i = 0; i < r.at_m.size(); ++i) coverage[format_distance(r.at_m[i])] = row.coverage[i];
     rows.push_back({{"family", row.family},
                     {"build_epsilon_m", row.build_epsilon_m},
                     {"elements_per_agent", row.mean_elements},
                     {"elements_per_agent_max", row.elements},
                     {"elements_dynamic", row.elements_dynamic},
                     {"bins", row.bins},
-                    {"held_out_coverage", coverage},
+                    {"held_out_coverage", by_distance(row.coverage)},
                     {"train_coverage", row.train_coverage},
                     {"build_seconds", row.build_seconds}});
     if (row.narrowed) {
-      json on_road = json::object();
-      for (std::size_t i = 0; i < r.at_m.size(); ++i) on_road[format_distance(r.at_m[i])] = row.narrowed->coverage[i];
       rows.back()["on_road"] = {{"elements_per_agent", row.narrowed->mean_elements},
                                 {"elements_per_agent_max", row.narrowed->max_elements},
-                                {"held_out_coverage", on_road}};
+                                {"held_out_coverage", by_distance(row.narrowed->coverage)}};
     }
   }
   json summary = {{"command", "trajset generalization"},
@@ -856,13 +858,8 @@ int run_generalization(const GeneralizationArgs& a) {
                   {"at_m", r.at_m},
                   {"rows", rows}};
   if (r.ceiling) {
-    json all = json::object(), speed_bin = json::object();
-    for (std::size_t i = 0; i < r.at_m.size(); ++i) {
-      all[format_distance(r.at_m[i])] = r.ceiling->all[i];
-      speed_bin[format_distance(r.at_m[i])] = r.ceiling->speed_bin[i];
-    }
-    summary["candidate_ceiling"] = {{"all", all},
-                                    {"speed_bin", speed_bin},
+    summary["candidate_ceiling"] = {{"all", by_distance(r.ceiling->all)},
+                                    {"speed_bin", by_distance(r.ceiling->speed_bin)},
                                     {"speed_bins", r.ceiling->speed_bins},
                                     {"seconds", r.ceiling->seconds}};
   }

@@ -219,16 +219,20 @@ std::size_t bin_of_speed(std::span<const double> edges_mps, double speed_mps) {
   return static_cast<std::size_t>(std::upper_bound(edges_mps.begin(), edges_mps.end(), speed_mps) - edges_mps.begin());
 }
 
+SpeedRange widened_bin_range(std::span<const double> edges_mps, double overlap_mps, std::size_t bin) {
+  if (bin > edges_mps.size()) {
+    throw InputError("speed bins: bin " + std::to_string(bin) + " of " + std::to_string(edges_mps.size() + 1));
+  }
+  return {(bin == 0 ? 0.0 : edges_mps[bin - 1]) - overlap_mps,
+          bin < edges_mps.size() ? edges_mps[bin] + overlap_mps : INFINITY};
+}
+
 std::vector<std::size_t> bin_members(std::span<const double> edges_mps, double overlap_mps,
                                      std::span<const float> speeds_mps, std::size_t bin) {
-  if (bin > edges_mps.size()) {
-    throw InputError("bin_members: bin " + std::to_string(bin) + " of " + std::to_string(edges_mps.size() + 1));
-  }
-  const double lo = (bin == 0 ? 0.0 : edges_mps[bin - 1]) - overlap_mps;
-  const double hi = bin < edges_mps.size() ? edges_mps[bin] + overlap_mps : INFINITY;
+  const SpeedRange range = widened_bin_range(edges_mps, overlap_mps, bin);
   std::vector<std::size_t> members;
   for (std::size_t i = 0; i < speeds_mps.size(); ++i) {
-    if (speeds_mps[i] >= lo && speeds_mps[i] < hi) members.push_back(i);
+    if (speeds_mps[i] >= range.lo_mps && speeds_mps[i] < range.hi_mps) members.push_back(i);
   }
   return members;
 }
@@ -262,9 +266,9 @@ SpeedConditionedSet build_speed_conditioned_set(const TrajectorySet& candidates,
     const std::vector<std::size_t> members = bin_members(set.edges_mps, options.overlap_mps, speeds_mps, b);
     set.bins.push_back(build_bin(candidates, speeds_mps, members, profiles, options));
     if (options.show_progress) {
-      const double lo = (b == 0 ? 0.0 : set.edges_mps[b - 1]) - options.overlap_mps;
-      const double hi = b + 1 < n_bins ? set.edges_mps[b] + options.overlap_mps : INFINITY;
-      std::cerr << "speed-conditioned set: bin " << b + 1 << "/" << n_bins << " [" << std::max(lo, 0.0) << ", " << hi
+      const SpeedRange range = widened_bin_range(set.edges_mps, options.overlap_mps, b);
+      std::cerr << "speed-conditioned set: bin " << b + 1 << "/" << n_bins << " [" << std::max(range.lo_mps, 0.0)
+                << ", " << range.hi_mps
                 << ") m/s: " << members.size() << " candidates -> " << set.bins.back().size() << " elements, "
                 << detail::seconds_since(start) << " s\n";
     }

@@ -109,9 +109,15 @@ std::vector<double> speed_bin_edges(std::span<const float> speeds_mps, const Spe
 // speed and rounds it to float32 first, as every reader of a set does.
 std::size_t bin_of_speed(std::span<const double> edges_mps, double speed_mps);
 
-// The candidates bin `bin` of a set with these edges is built from, ascending: those whose
-// speed lies in the bin's range widened by overlap_mps on each side, [lo - overlap,
-// hi + overlap).
+// The speeds bin `bin` of a set with these edges is built from: its range widened by
+// overlap_mps on each side, [lo - overlap, hi + overlap), m/s (lo may be negative; the
+// last bin's hi is +inf). InputError for a bin past the last.
+struct SpeedRange {
+  double lo_mps = 0.0, hi_mps = 0.0;
+};
+SpeedRange widened_bin_range(std::span<const double> edges_mps, double overlap_mps, std::size_t bin);
+// The candidates bin `bin` is built from, ascending: those whose speed lies in
+// widened_bin_range.
 std::vector<std::size_t> bin_members(std::span<const double> edges_mps, double overlap_mps,
                                      std::span<const float> speeds_mps, std::size_t bin);
 
