@@ -104,10 +104,17 @@ struct AgentPlaces {
   std::vector<const eval::DrivableArea*> areas;
 };
 
-AgentPlaces load_agent_places(const std::string& tokens_path, const std::string& flag, std::size_t n,
-                              const std::string& trajectories, const std::string& dataroot,
-                              const std::string& version) {
-  if (dataroot.empty()) throw InputError(flag + ": needs --dataroot, the dataroot the tokens and maps are from");
+// TOKENS_FLAG and --dataroot go together; checked before any work.
+void check_agent_place_flags(const std::string& tokens_flag, const std::string& tokens, const std::string& dataroot) {
+  if (!tokens.empty() && dataroot.empty()) {
+    throw InputError(tokens_flag + ": needs --dataroot, the dataroot the tokens and maps are from");
+  }
+  if (tokens.empty() && !dataroot.empty()) throw InputError("--dataroot: is only read with " + tokens_flag);
+}
+
+// After check_agent_place_flags.
+AgentPlaces load_agent_places(const std::string& tokens_path, std::size_t n, const std::string& trajectories,
+                              const std::string& dataroot, const std::string& version) {
   const json tokens = json::parse(io::read_file(tokens_path), nullptr, /*allow_exceptions=*/false);
   if (!tokens.is_array() || tokens.size() != n) {
     throw InputError(located(tokens_path, "must be a JSON list of one instance_sample token per trajectory of " +
@@ -143,8 +150,8 @@ void add_agent_place_flags(CLI::App* c, const std::string& tokens_flag, const st
 // The set narrowed per agent to its drivable area (eval/on_road_set.hpp), as JSON.
 json on_road_summary(const CoverageArgs& a, const SpeedConditionedSet& set, const TrajectorySet& trajectories,
                      std::span<const float> speeds) {
-  const AgentPlaces places = load_agent_places(a.on_road_tokens, "--on-road-tokens", trajectories.size(),
-                                               a.trajectories, a.dataroot, a.version);
+  const AgentPlaces places =
+      load_agent_places(a.on_road_tokens, trajectories.size(), a.trajectories, a.dataroot, a.version);
   const eval::OnRoadSetCoverage c =
       eval::on_road_set_coverage(set, trajectories, speeds, places.frames, places.areas, a.epsilons, !a.quiet);
   for (std::size_t e = 0; e < a.epsilons.size(); ++e) {
@@ -170,12 +177,7 @@ json distance_json(const DistanceSummary& d) {
 int run_coverage(const CoverageArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   check_epsilons(a.epsilons, "--epsilon");
-  if (!a.on_road_tokens.empty() && a.dataroot.empty()) {
-    throw InputError("--on-road-tokens: needs --dataroot, the dataroot the tokens and maps are from");
-  }
-  if (a.on_road_tokens.empty() && !a.dataroot.empty()) {
-    throw InputError("--dataroot: is only read with --on-road-tokens");
-  }
+  check_agent_place_flags("--on-road-tokens", a.on_road_tokens, a.dataroot);
   const auto metric = parse_metric(a.metric);
   if (!metric) throw InputError("--metric: '" + a.metric + "' is not one of max, mean, rms");
   const bool state_set = std::filesystem::path(a.set).extension() == ".json";
@@ -719,35 +721,28 @@ void write_generalization_png(const std::string& path, const GeneralizationRepor
   for (const GeneralizationRow& row : r.rows) {
     if (std::find(families.begin(), families.end(), row.family) == families.end()) families.push_back(row.family);
   }
-  for (const std::string& family : families) {
-    viz::LineSeries s;
-    s.label = family;
-    std::vector<std::pair<double, double>> points;  // drawn in order of elements
-    for (const GeneralizationRow& row : r.rows) {
-      if (row.family == family) points.emplace_back(row.mean_elements, row.coverage[at_index]);
-    }
-    std::sort(points.begin(), points.end());
-    for (const auto& [x, y] : points) {
-      s.x.push_back(x);
-      s.y.push_back(y);
-    }
-    series.push_back(std::move(s));
-  }
-  for (const std::string& family : families) {  // the same sets narrowed to the road (--test-tokens)
-    viz::LineSeries s;
-    s.label = family + ", on the road";
+  // One curve of (elements per agent, coverage) points, drawn in order of elements; none
+  // when no row of the family has them.
+  const auto add_curve = [&](const std::string& family, const std::string& label, bool narrowed) {
     std::vector<std::pair<double, double>> points;
     for (const GeneralizationRow& row : r.rows) {
-      if (row.family == family && row.narrowed) points.emplace_back(row.narrowed->mean_elements, row.narrowed->coverage[at_index]);
+      if (row.family != family) continue;
+      if (!narrowed) points.emplace_back(row.mean_elements, row.coverage[at_index]);
+      if (narrowed && row.narrowed) points.emplace_back(row.narrowed->mean_elements, row.narrowed->coverage[at_index]);
     }
-    if (points.empty()) continue;
+    if (points.empty()) return;
     std::sort(points.begin(), points.end());
+    viz::LineSeries s;
+    s.label = label;
     for (const auto& [x, y] : points) {
       s.x.push_back(x);
       s.y.push_back(y);
     }
     series.push_back(std::move(s));
-  }
+  };
+  for (const std::string& family : families) add_curve(family, family, false);
+  // The same sets narrowed to the road (--test-tokens).
+  for (const std::string& family : families) add_curve(family, family + ", on the road", true);
   if (r.ceiling && !r.rows.empty()) {  // dashed, across the families' range of sizes
     double lo = r.rows.front().mean_elements, hi = lo;
     for (const GeneralizationRow& row : r.rows) {
@@ -779,6 +774,7 @@ void write_generalization_png(const std::string& path, const GeneralizationRepor
 
 int run_generalization(const GeneralizationArgs& a) {
   check_epsilons(a.epsilons, "--epsilons");
+  check_agent_place_flags("--test-tokens", a.test_tokens, a.dataroot);
   check_epsilons(a.at, "--at");
   if (!a.out.empty()) check_output_path(a.out, "--out");
   if (!a.png.empty()) {
@@ -809,10 +805,9 @@ int run_generalization(const GeneralizationArgs& a) {
   if (const std::string p = options.validate(); !p.empty()) {
     throw InputError("--families/--epsilons/--at/--speed-*/--augment-*/--min-gain/--refine: " + p);
   }
-  if (a.test_tokens.empty() && !a.dataroot.empty()) throw InputError("--dataroot: is only read with --test-tokens");
   AgentPlaces places;
   if (!a.test_tokens.empty()) {
-    places = load_agent_places(a.test_tokens, "--test-tokens", test.candidates.size(), a.test, a.dataroot, a.version);
+    places = load_agent_places(a.test_tokens, test.candidates.size(), a.test, a.dataroot, a.version);
     options.narrow = [&](const SpeedConditionedSet& set) {
       const eval::OnRoadSetCoverage c = eval::on_road_set_coverage(set, test.candidates, test.speeds, places.frames,
                                                                    places.areas, a.at, false);
